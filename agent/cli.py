@@ -1,0 +1,91 @@
+"""`pga`: the command line. Sub-commands import their heavy dependencies only when run."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+Handler = Callable[[argparse.Namespace], int]
+
+
+def _offscreen_gl() -> None:
+    """MuJoCo renders offscreen through EGL on a machine without a display."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+
+def _sim_snapshot(args: argparse.Namespace) -> int:
+    _offscreen_gl()
+    from world.snapshot import snapshot
+
+    written = snapshot(
+        household=args.household,
+        kind=args.kind,
+        seed=args.seed,
+        out=args.out,
+        depth_out=args.depth,
+        noise=args.noise,
+    )
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    _offscreen_gl()
+    from benchmarks.cli import run
+
+    return run(args.name, args.bench_args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="pga",
+        description="pga: a home robot that learns your own things from one conversation.",
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sim = sub.add_parser("sim", help="the simulated home (robot node, snapshots)")
+    sim_sub = sim.add_subparsers(dest="sim_command", required=True, metavar="SIM_COMMAND")
+    snap = sim_sub.add_parser("snapshot", help="write the table camera's image of a scene")
+    snap.add_argument("--household", default="demo", help="household name (default: demo)")
+    snap.add_argument(
+        "--kind",
+        default="heterogeneous",
+        choices=["sparse", "heterogeneous", "homogeneous", "cluttered"],
+        help="arrangement kind",
+    )
+    snap.add_argument("--seed", type=int, default=0, help="arrangement seed")
+    snap.add_argument("--out", default="table.png", help="colour image path (PNG)")
+    snap.add_argument("--depth", default=None, help="also write a colourised depth PNG here")
+    snap.add_argument("--noise", action="store_true", help="D435-like depth noise")
+    snap.set_defaults(func=_sim_snapshot)
+
+    bench = sub.add_parser("bench", help="run a benchmark; results go to benchmarks/results/")
+    bench.add_argument("name", help="benchmark name (render, …)")
+    bench.add_argument("bench_args", nargs=argparse.REMAINDER, help="options of that benchmark")
+    bench.set_defaults(func=_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    handler: Handler = args.func
+    try:
+        return handler(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""`pga bench …`: benchmark harnesses. They may read simulation truth, for scoring only."""

@@ -1,0 +1,1 @@
+"""The personal memory graph: SQLite (stdlib) plus image and embedding files beside it."""
