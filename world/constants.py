@@ -21,13 +21,22 @@ FLANGE_SITE = "flange"
 HOME_KEY = "home"
 CAMERA = "camera"
 TABLE_GEOM = "table"
-GRIPPER_GEOMS = ("right_pad", "left_pad", "right_finger_link", "left_finger_link", "grip_body_collision")
+GRIPPER_GEOMS = (
+    "right_pad",
+    "left_pad",
+    "right_finger_link",
+    "left_finger_link",
+    "grip_body_collision",
+)
 
 # Table: 80 cm wide (y) x 60 cm deep (x); the arm stands 5 cm in from the near edge.
 TABLE_SIZE_XY = (0.60, 0.80)  # [m] depth along x, width along y
 TABLE_CENTER_XY = (0.25, 0.0)  # [m]
 TABLE_THICKNESS = 0.04  # [m]
-TABLE_X_RANGE = (TABLE_CENTER_XY[0] - TABLE_SIZE_XY[0] / 2, TABLE_CENTER_XY[0] + TABLE_SIZE_XY[0] / 2)
+TABLE_X_RANGE = (
+    TABLE_CENTER_XY[0] - TABLE_SIZE_XY[0] / 2,
+    TABLE_CENTER_XY[0] + TABLE_SIZE_XY[0] / 2,
+)
 TABLE_Y_RANGE = (-TABLE_SIZE_XY[1] / 2, TABLE_SIZE_XY[1] / 2)
 
 # Where the arm can pick from above: horizontal distance from the joint-1 axis [m].

@@ -169,7 +169,9 @@ def _place(
                 # Next to an object already down, touching or nearly so.
                 anchor, anchor_c = placed[int(rng.integers(len(placed)))]
                 ang = float(rng.uniform(-math.pi, math.pi))
-                dist = float(np.linalg.norm(anchor_c[0] - (anchor.x, anchor.y))) + math.hypot(hx, hy)
+                dist = float(np.linalg.norm(anchor_c[0] - (anchor.x, anchor.y))) + math.hypot(
+                    hx, hy
+                )
                 dist *= float(rng.uniform(0.55, 1.0))
                 x, y = anchor.x + dist * math.cos(ang), anchor.y + dist * math.sin(ang)
             elif kind == "cluttered":

@@ -70,8 +70,8 @@ def _add_environment(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     spec.visual.global_.offwidth = max(cfg.camera.width, 640)
     spec.visual.global_.offheight = max(cfg.camera.height, 480)
     spec.visual.quality.shadowsize = 4096 if cfg.shadows else 0
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-    spec.visual.headlight.diffuse = [0.35, 0.35, 0.35]
+    spec.visual.headlight.ambient = [0.4, 0.4, 0.4]
+    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
     spec.visual.headlight.specular = [0.0, 0.0, 0.0]
     spec.stat.center = [0.25, 0.0, 0.0]
     spec.stat.extent = 1.0
@@ -99,7 +99,7 @@ def _add_environment(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         width=512,
         height=512,
     )
-    spec.add_material(name="table_mat", texrepeat=[2, 2], reflectance=0.02).textures[
+    spec.add_material(name="table_mat", texrepeat=[2, 2], reflectance=0.0).textures[
         mujoco.mjtTextureRole.mjTEXROLE_RGB
     ] = table_tex.name
 
@@ -156,15 +156,16 @@ def _add_environment(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         group=1,
     )
 
+    # Light from above (with shadows) and from the camera's side at a low angle, so that the
+    # upright faces the camera sees (labels on bottles, mugs, cans) are lit as well as the tops.
     world.add_light(
         name="sun", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0.3, -0.3, 2.5],
-        dir=[-0.1, 0.15, -1.0], diffuse=[0.55, 0.55, 0.52], specular=[0.1, 0.1, 0.1],
+        dir=[-0.1, 0.15, -1.0], diffuse=[0.35, 0.35, 0.34], specular=[0.1, 0.1, 0.1],
         castshadow=cfg.shadows,
     )  # fmt: skip
     world.add_light(
-        name="fill", type=mujoco.mjtLightType.mjLIGHT_SPOT, pos=[0.9, 0.6, 1.4],
-        dir=[-0.6, -0.5, -1.0], diffuse=[0.25, 0.25, 0.28], specular=[0, 0, 0], cutoff=70,
-        castshadow=False,
+        name="front", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[-1.0, 0.0, 1.0],
+        dir=[1.0, 0.2, -0.5], diffuse=[0.45, 0.45, 0.45], specular=[0, 0, 0], castshadow=False,
     )  # fmt: skip
 
     cam = cfg.camera
@@ -187,7 +188,9 @@ def build_spec(instances: Sequence[Instance], cfg: SceneConfig | None = None) ->
     _add_environment(spec, cfg)
     names = [inst.name for inst in instances]
     if len(set(names)) != len(names):
-        raise ValueError(f"duplicate instances in scene: {sorted(n for n in names if names.count(n) > 1)}")
+        raise ValueError(
+            f"duplicate instances in scene: {sorted(n for n in names if names.count(n) > 1)}"
+        )
     if instances:
         from world.objects import add_object  # the catalog's geometry lives there
 

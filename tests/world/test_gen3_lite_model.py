@@ -18,7 +18,14 @@ CHAIN = [*C.ARM_JOINTS, "end_effector", "tool_frame_joint"]
 
 def _rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
     """URDF fixed-axis roll-pitch-yaw: R = Rz(y) Ry(p) Rx(r)."""
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
     rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
@@ -41,8 +48,12 @@ def _urdf_joints() -> dict[str, dict]:
             "type": j.get("type"),
             "xyz": np.array([float(v) for v in origin.get("xyz").split()]),
             "rpy": [float(v) for v in origin.get("rpy").split()],
-            "axis": np.array([float(v) for v in axis.get("xyz").split()]) if axis is not None else None,
-            "limits": (float(limit.get("lower")), float(limit.get("upper"))) if limit is not None else None,
+            "axis": np.array([float(v) for v in axis.get("xyz").split()])
+            if axis is not None
+            else None,
+            "limits": (float(limit.get("lower")), float(limit.get("upper")))
+            if limit is not None
+            else None,
         }
     return joints
 

@@ -137,7 +137,9 @@ def test_whole_table_is_in_view() -> None:
     for corner in [(x0, y0), (x0, y1), (x1, y0), (x1, y1)]:
         p_cam = t[:3, :3].T @ (np.array([*corner, 0.0]) - t[:3, 3])
         u, v = k.fx * p_cam[0] / p_cam[2] + k.cx, k.fy * p_cam[1] / p_cam[2] + k.cy
-        assert p_cam[2] > 0 and 0 <= u < k.width and 0 <= v < k.height, f"corner {corner} not in view"
+        assert p_cam[2] > 0 and 0 <= u < k.width and 0 <= v < k.height, (
+            f"corner {corner} not in view"
+        )
 
 
 def test_depth_noise_is_seeded_and_bounded() -> None:
