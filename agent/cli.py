@@ -80,8 +80,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     handler: Handler = args.func
+    from skills.errors import PgaError  # light: no heavy imports
+
     try:
         return handler(args)
+    except PgaError as exc:
+        print(f"pga: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

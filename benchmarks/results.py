@@ -94,7 +94,9 @@ def git_commit() -> str:
         return "unknown"
 
 
-def write(result: BenchResult, command: str, out_dir: Path = RESULTS_DIR, docs: Path | None = DOCS) -> Path:
+def write(
+    result: BenchResult, command: str, out_dir: Path = RESULTS_DIR, docs: Path | None = DOCS
+) -> Path:
     """Write the JSON record and refresh this benchmark's section of docs/benchmarks.md."""
     met = result.met()
     record = {
@@ -123,7 +125,7 @@ def write(result: BenchResult, command: str, out_dir: Path = RESULTS_DIR, docs: 
 def _fmt(x: float) -> str:
     if isinstance(x, bool):
         return str(x)
-    if isinstance(x, int) or float(x).is_integer() and abs(x) >= 1:
+    if isinstance(x, int) or (float(x).is_integer() and abs(x) >= 1):
         return f"{int(x)}" if float(x).is_integer() else f"{x}"
     return f"{x:.4g}"
 
@@ -154,5 +156,9 @@ def update_docs(docs: Path, name: str, section: str) -> None:
     text = docs.read_text() if docs.exists() else "# Benchmarks\n\n"
     block = f"{begin}\n{section}{end}"
     pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
-    text = pattern.sub(lambda _: block, text) if pattern.search(text) else text.rstrip() + "\n\n" + block + "\n"
+    text = (
+        pattern.sub(lambda _: block, text)
+        if pattern.search(text)
+        else text.rstrip() + "\n\n" + block + "\n"
+    )
     docs.write_text(text)

@@ -6,6 +6,8 @@ import difflib
 import re
 from collections.abc import Iterable
 
+from skills.errors import PgaError
+
 
 def close_matches(name: str, choices: Iterable[str], n: int = 3) -> list[str]:
     """Up to n names from `choices` that look like `name` (difflib), best first.
@@ -26,7 +28,7 @@ def _hint(matches: list[str]) -> str:
     return f"; did you mean: {', '.join(matches)}?" if matches else ""
 
 
-class UnknownInstanceError(KeyError):
+class UnknownInstanceError(PgaError, KeyError):
     """An instance name that is not in the catalog (or not in one household)."""
 
     def __init__(self, name: str, choices: Iterable[str], where: str = "the catalog") -> None:
@@ -39,7 +41,7 @@ class UnknownInstanceError(KeyError):
         return self.message
 
 
-class HouseholdError(ValueError):
+class HouseholdError(PgaError, ValueError):
     """A household file that cannot be used, with the place in the file that is wrong."""
 
 

@@ -20,7 +20,9 @@ from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
+from scipy.spatial import ConvexHull
 
+from skills.errors import PgaError
 from world import constants as C
 
 if TYPE_CHECKING:
@@ -47,7 +49,7 @@ _KINDS: dict[str, _KindSpec] = {
     "sparse": _KindSpec((3, 5), (0.05, 0.10), C.REACH_BAND),
     "heterogeneous": _KindSpec((6, 9), (0.02, 0.05), C.REACH_BAND),
     "homogeneous": _KindSpec((4, 7), (0.015, 0.04), C.REACH_BAND),
-    "cluttered": _KindSpec((10, 15), (0.0, 0.006), C.REACH_BAND),
+    "cluttered": _KindSpec((10, 15), (0.0, 0.002), C.REACH_BAND),
 }
 
 
@@ -70,7 +72,7 @@ class Arrangement:
         return [p.name for p in self.placements]
 
 
-class ArrangementError(RuntimeError):
+class ArrangementError(PgaError, RuntimeError):
     """No arrangement of the requested kind fits the household or the table."""
 
 
@@ -120,10 +122,39 @@ def _choose(
     return chosen + order[: max(0, n - len(chosen))]
 
 
-def _corners(x: float, y: float, yaw: float, hx: float, hy: float) -> np.ndarray:
+def footprint(inst: Instance, segments: int = 16) -> np.ndarray:
+    """Convex polygon (K, 2) [m] around the object's parts seen from above, body frame."""
+    ang = np.linspace(0.0, 2 * math.pi, segments, endpoint=False)
+    circle = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    pts = []
+    for part in inst.parts:
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, np.asarray(part.quat, dtype=float))
+        rot = rot.reshape(3, 3)
+        size = part.size
+        if part.shape == "box":
+            local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+            local = local * np.asarray(size[:3])
+        elif part.shape in ("cylinder", "capsule"):
+            r, h = size[0], size[1] + (size[0] if part.shape == "capsule" else 0.0)
+            ring = np.hstack([circle * r, np.zeros((segments, 1))])
+            up = np.array([0.0, 0.0, h])
+            local = np.vstack([ring + up, ring - up])
+        elif part.shape == "sphere":
+            local = np.hstack([circle * size[0], np.zeros((segments, 1))])
+        else:  # ellipsoid: its three principal ellipses
+            e = np.asarray(size[:3])
+            local = np.vstack([np.insert(circle, k, 0.0, axis=1) * e for k in range(3)])
+        pts.append(local @ rot.T + np.asarray(part.pos))
+    xy = np.vstack(pts)[:, :2]
+    hull = ConvexHull(xy)
+    return xy[hull.vertices]
+
+
+def _corners(poly: np.ndarray, x: float, y: float, yaw: float) -> np.ndarray:
+    """The footprint polygon turned by `yaw` and moved to (x, y)."""
     c, s = math.cos(yaw), math.sin(yaw)
-    local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
-    return local @ np.array([[c, s], [-s, c]]) + (x, y)
+    return poly @ np.array([[c, s], [-s, c]]) + (x, y)
 
 
 def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
@@ -161,19 +192,34 @@ def _place(
     # Largest objects first: they are the hardest to fit.
     order = sorted(objects, key=lambda i: -i.half_extents[0] * i.half_extents[1])
     for inst in order:
-        hx, hy = inst.half_extents[0], inst.half_extents[1]
+        poly = footprint(inst)
+        reach = float(np.linalg.norm(poly, axis=1).max())
         gap = float(rng.uniform(*spec.gap))
         for _ in range(tries):
             yaw = float(rng.uniform(-math.pi, math.pi))
             if kind == "cluttered" and placed:
-                # Next to an object already down, touching or nearly so.
-                anchor, anchor_c = placed[int(rng.integers(len(placed)))]
+                # Slide in towards an object already down until it (almost) touches.
+                anchor, anchor_poly = placed[int(rng.integers(len(placed)))]
                 ang = float(rng.uniform(-math.pi, math.pi))
-                dist = float(np.linalg.norm(anchor_c[0] - (anchor.x, anchor.y))) + math.hypot(
-                    hx, hy
-                )
-                dist *= float(rng.uniform(0.55, 1.0))
-                x, y = anchor.x + dist * math.cos(ang), anchor.y + dist * math.sin(ang)
+                ux, uy = math.cos(ang), math.sin(ang)
+                far = float(np.linalg.norm(anchor_poly - (anchor.x, anchor.y), axis=1).max())
+                far += reach + gap + 0.01
+                if not all(
+                    _separated(
+                        _corners(poly, anchor.x + far * ux, anchor.y + far * uy, yaw), c, gap
+                    )
+                    for _, c in placed
+                ):
+                    continue
+                near = 0.0
+                for _ in range(12):  # bisection on the distance from the anchor
+                    mid = (near + far) / 2
+                    test = _corners(poly, anchor.x + mid * ux, anchor.y + mid * uy, yaw)
+                    if all(_separated(test, c, gap) for _, c in placed):
+                        far = mid
+                    else:
+                        near = mid
+                x, y = anchor.x + far * ux, anchor.y + far * uy
             elif kind == "cluttered":
                 x, y = centre_r * math.cos(centre_angle), centre_r * math.sin(centre_angle)
             else:
@@ -182,7 +228,7 @@ def _place(
                 x, y = r * math.cos(a), r * math.sin(a)
             if not r0 <= math.hypot(x, y) <= r1:
                 continue
-            corners = _corners(x, y, yaw, hx, hy)
+            corners = _corners(poly, x, y, yaw)
             if not _inside_table(corners):
                 continue
             if all(_separated(corners, c, gap) for _, c in placed):

@@ -62,14 +62,14 @@ class CameraConfig:
 @dataclass(frozen=True)
 class SceneConfig:
     camera: CameraConfig = field(default_factory=CameraConfig)
-    shadows: bool = True
+    shadows: bool = False  # soft shadows look nicer but cost 2-4x the render time on CPU
 
 
 def _add_environment(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     """Floor, table, lights, camera and the show / handover markers."""
     spec.visual.global_.offwidth = max(cfg.camera.width, 640)
     spec.visual.global_.offheight = max(cfg.camera.height, 480)
-    spec.visual.quality.shadowsize = 4096 if cfg.shadows else 0
+    spec.visual.quality.shadowsize = 2048
     spec.visual.headlight.ambient = [0.4, 0.4, 0.4]
     spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
     spec.visual.headlight.specular = [0.0, 0.0, 0.0]
@@ -156,11 +156,11 @@ def _add_environment(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         group=1,
     )
 
-    # Light from above (with shadows) and from the camera's side at a low angle, so that the
+    # Light from above (shadows optional) and from the camera's side at a low angle, so that the
     # upright faces the camera sees (labels on bottles, mugs, cans) are lit as well as the tops.
     world.add_light(
         name="sun", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0.3, -0.3, 2.5],
-        dir=[-0.1, 0.15, -1.0], diffuse=[0.35, 0.35, 0.34], specular=[0.1, 0.1, 0.1],
+        dir=[-0.1, 0.15, -1.0], diffuse=[0.5, 0.5, 0.48], specular=[0.1, 0.1, 0.1],
         castshadow=cfg.shadows,
     )  # fmt: skip
     world.add_light(
