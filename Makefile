@@ -34,7 +34,9 @@ system:
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install -q --disable-pip-version-check -e '.[dev]'
+	@# (this machine's pip config names local index folders that may not exist; hide that noise)
+	$(BIN)/pip install -q --disable-pip-version-check -e '.[dev]' \
+	  2> >(grep -v 'is ignored: it is neither a file nor a directory' >&2)
 	@touch $(STAMP)
 
 lint: setup

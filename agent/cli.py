@@ -10,6 +10,9 @@ from collections.abc import Callable, Sequence
 
 Handler = Callable[[argparse.Namespace], int]
 
+DEFAULT_ROBOT = "sim"  # the same as skills.protocol (not imported here: keep `pga --help` light)
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+
 
 def _offscreen_gl() -> None:
     """MuJoCo renders offscreen through EGL on a machine without a display."""
@@ -34,6 +37,24 @@ def _sim_snapshot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sim_node(args: argparse.Namespace) -> int:
+    _offscreen_gl()
+    from world.node import NodeConfig, serve
+
+    cfg = NodeConfig(
+        robot=args.robot,
+        listen=args.listen or [DEFAULT_ENDPOINT],
+        connect=args.connect or [],
+        household=args.household,
+        kind=args.kind,
+        seed=args.seed,
+        fast=args.fast,
+        depth_noise=not args.no_noise,
+    )
+    serve(cfg, ready_file=args.ready_file)
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     _offscreen_gl()
     from benchmarks.cli import run
@@ -49,8 +70,26 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    sim = sub.add_parser("sim", help="the simulated home (robot node, snapshots)")
-    sim_sub = sim.add_subparsers(dest="sim_command", required=True, metavar="SIM_COMMAND")
+    sim = sub.add_parser(
+        "sim",
+        help="run the sim robot node (or: pga sim snapshot …)",
+        description="Run the simulated Gen3 Lite robot node, serving the robot over Zenoh.",
+    )
+    sim.add_argument("--robot", default=DEFAULT_ROBOT, help="robot name in the keys pga/<robot>/…")
+    sim.add_argument(
+        "--listen",
+        action="append",
+        help=f"Zenoh endpoint to listen on (default {DEFAULT_ENDPOINT})",
+    )
+    sim.add_argument("--connect", action="append", help="Zenoh endpoint to connect to")
+    sim.add_argument("--household", default="demo", help="household name (default: demo)")
+    sim.add_argument("--kind", default="heterogeneous", help="first table's arrangement kind")
+    sim.add_argument("--seed", type=int, default=0, help="first table's seed")
+    sim.add_argument("--fast", action="store_true", help="step physics as fast as possible")
+    sim.add_argument("--no-noise", action="store_true", help="perfect depth (no D435 noise)")
+    sim.add_argument("--ready-file", help=argparse.SUPPRESS)
+    sim.set_defaults(func=_sim_node)
+    sim_sub = sim.add_subparsers(dest="sim_command", required=False, metavar="SIM_COMMAND")
     snap = sim_sub.add_parser("snapshot", help="write the table camera's image of a scene")
     snap.add_argument("--household", default="demo", help="household name (default: demo)")
     snap.add_argument(

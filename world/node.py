@@ -44,7 +44,19 @@ VELOCITY_TOLERANCE = 1.05  # trajectories may touch the published limit, not exc
 GRIPPER_TIMEOUT = 2.0  # [s] sim time for an open / close to settle
 GRIPPER_STILL = 0.002  # [m/s] finger speed below which the fingers have stopped
 PLACE_SETTLE = 0.5  # [s] physics after putting an object down
+HALT_SETTLE = 0.4  # [s] physics after a stop, while the arm brakes (fast mode)
 MAX_PAYLOAD = 4_000_000  # [bytes] larger requests are refused unread
+
+
+# Fields each command accepts; anything else is refused (a typo must not silently do nothing).
+FIELDS = {
+    "camera": set(),
+    "trajectory": {"times", "positions", "velocities"},
+    "gripper": {"command", "q"},
+    "objects": {"boxes"},
+    "place": {"name", "spot", "pose", "yaw", "remove"},
+    "reset": {"kind", "seed", "include", "household"},
+}
 
 
 class BadRequest(ValueError):
@@ -80,7 +92,9 @@ class _Motion:
     positions: np.ndarray
     velocities: np.ndarray
     start_time: float  # [s] sim time at which sample 0 is commanded
-    max_error: float = 0.0
+    max_error: float = 0.0  # [rad] worst tracking error so far
+    max_speed: np.ndarray = field(default_factory=lambda: np.zeros(6))  # [rad/s] per joint
+    q_ref: np.ndarray | None = None  # [rad] the reference being tracked now
 
 
 @dataclass
@@ -146,6 +160,8 @@ class SimNode:
         self._state: dict = {}
         self._state_lock = threading.Lock()
         self._description = description()
+        self._clock_base = 0.0  # [s] robot clock at the last scene reset
+        self._settle_until = 0.0  # [s] sim time until which physics runs even when idle
         self.household: Household = load_household(cfg.household)
         self.scene = self._make_scene(self.household)
         self._reset_table(cfg.kind, cfg.seed, ())
@@ -173,6 +189,8 @@ class SimNode:
 
     def _reset_table(self, kind: str, seed: int, include: tuple[str, ...]) -> dict:
         arrangement = sample(self.household.instances, kind, seed, include)
+        self._clock_base += self.scene.data.time  # the robot clock never runs backwards
+        self._settle_until = 0.0
         lay(self.scene, arrangement)
         self._hold_current()
         problems = check_settled(self.scene, arrangement)
@@ -242,6 +260,10 @@ class SimNode:
         def handler(query: Any) -> None:
             try:
                 body = _parse_body(query)
+                unknown = sorted(set(body) - FIELDS[kind])
+                if unknown:
+                    allowed = ", ".join(sorted(FIELDS[kind])) or "none"
+                    raise BadRequest(f"unknown field(s) {unknown} for {kind}; allowed: {allowed}")
             except BadRequest as exc:
                 _reply_error(query, str(exc))
                 return
@@ -270,7 +292,11 @@ class SimNode:
             if self._stop_now.is_set():
                 self._stop_now.clear()
                 self._halt("stopped by request")
-            busy = self._motion is not None or self._gripper is not None
+            busy = (
+                self._motion is not None
+                or self._gripper is not None
+                or self.scene.data.time < self._settle_until
+            )
             if busy or not self.cfg.fast:
                 self._advance(STEP_CHUNK)
             now = time.monotonic()
@@ -342,6 +368,7 @@ class SimNode:
 
     def _halt(self, reason: str) -> None:
         self._hold_current()
+        self._settle_until = self.scene.data.time + HALT_SETTLE  # let the arm brake to rest
         if self._motion is not None:
             _finish(self._motion.query, P.error(reason, q=self._arm_q().tolist()))
             self._motion = None
@@ -359,8 +386,11 @@ class SimNode:
                 self._track(self._motion)
             mujoco.mj_step(self.scene.model, d)
             if self._motion is not None:
-                err = float(np.abs(self._arm_q() - d.ctrl[self._arm_act]).max())
+                ref = self._motion.q_ref if self._motion.q_ref is not None else self._arm_q()
+                err = float(np.abs(self._arm_q() - ref).max())
                 self._motion.max_error = max(self._motion.max_error, err)
+                speed = np.abs(d.qvel[self._arm_dof])
+                np.maximum(self._motion.max_speed, speed, out=self._motion.max_speed)
                 if err > TRACKING_FAULT:
                     self._halt(
                         f"motion fault: the arm is {err:.2f} rad off its trajectory "
@@ -375,7 +405,7 @@ class SimNode:
             _finish(
                 m.query,
                 P.ok(q=self._arm_q().tolist(), max_tracking_error=round(m.max_error, 5),
-                     duration=float(m.times[-1])),
+                     max_speed=m.max_speed.round(4).tolist(), duration=float(m.times[-1])),
             )  # fmt: skip
         if self._gripper is not None:
             self._check_gripper(self._gripper)
@@ -390,6 +420,7 @@ class SimNode:
             a = (t - m.times[i]) / (m.times[i + 1] - m.times[i])
             q = m.positions[i] + a * (m.positions[i + 1] - m.positions[i])
             qd = m.velocities[i] + a * (m.velocities[i + 1] - m.velocities[i])
+        m.q_ref = q
         self.scene.data.ctrl[self._arm_act] = q + self._ff * qd
 
     def _start_trajectory(self, req: _Request) -> None:
@@ -493,7 +524,7 @@ class SimNode:
             tcp_quat=(float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3])),
             moving=self._motion is not None,
             holding=self._held_object() is not None,
-            time=float(d.time),
+            time=self._clock_base + float(d.time),
         ).to_dict()
         with self._state_lock:
             self._state = state
@@ -588,3 +619,28 @@ class SimNode:
             return self._reset_table(kind, seed, tuple(include))
         except RuntimeError as exc:
             raise BadRequest(str(exc)) from None
+
+
+def serve(cfg: NodeConfig, ready_file: str | None = None) -> None:
+    """Run a node until SIGINT / SIGTERM. `ready_file` is written once it is serving."""
+    import signal
+    from pathlib import Path
+
+    node = SimNode(cfg)
+
+    def _stop(*_: object) -> None:
+        node.shutdown()
+
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+
+    def _ready() -> None:
+        print(
+            f"pga sim: robot {cfg.robot!r} ready on {', '.join(cfg.listen)} "
+            f"(household {cfg.household}, {'fast' if cfg.fast else 'real time'})",
+            flush=True,
+        )
+        if ready_file:
+            Path(ready_file).write_text("ready\n")
+
+    node.run(ready=_ready)

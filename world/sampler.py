@@ -128,9 +128,9 @@ def footprint(inst: Instance, segments: int = 16) -> np.ndarray:
     circle = np.stack([np.cos(ang), np.sin(ang)], axis=1)
     pts = []
     for part in inst.parts:
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, np.asarray(part.quat, dtype=float))
-        rot = rot.reshape(3, 3)
+        flat = np.zeros(9)
+        mujoco.mju_quat2Mat(flat, np.asarray(part.quat, dtype=float))
+        rot = flat.reshape(3, 3)
         size = part.size
         if part.shape == "box":
             local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
