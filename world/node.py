@@ -119,7 +119,7 @@ def _finish(query: Any, payload: dict) -> None:
             _reply_json(query, payload)
         else:
             _reply_error(query, str(payload.get("error")))
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - a client that went away must not stop the node
         log.debug("could not reply: %s", exc)
     finally:
         query.drop()
@@ -353,7 +353,7 @@ class SimNode:
                 query.key_expr, rgb + depth, encoding="application/octet-stream",
                 attachment=json.dumps(meta).encode(),
             )  # fmt: skip
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - the client may have gone; never kill the node
             log.debug("camera reply failed: %s", exc)
         finally:
             query.drop()
@@ -530,7 +530,7 @@ class SimNode:
             self._state = state
         try:
             publisher.put(json.dumps(state), encoding="application/json")
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - a closing session must not crash the loop
             log.debug("state publish failed: %s", exc)
 
     # -- sim-only services -------------------------------------------------------------------
