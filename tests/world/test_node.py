@@ -9,10 +9,10 @@ import time
 import numpy as np
 import pytest
 
+from agent.simproc import free_port, start_sim
 from skills import protocol as P
 from skills.motion import ArmKinematics, plan_joint_move, plan_pose_move, top_down_rotation
 from skills.robot import MotionStopped, RobotClient, RobotError, RobotUnavailable
-from tests.conftest import start_node
 from world.description import VELOCITY_LIMITS
 
 
@@ -127,7 +127,7 @@ def test_garbage_on_every_key_gets_an_error_and_the_node_keeps_running(client, s
 
 
 def test_killed_node_gives_a_clear_error_within_2s(tmp_path) -> None:
-    node = start_node(tmp_path, "--fast", robot="victim")
+    node = start_sim("--fast", robot="victim", log_dir=tmp_path)
     with RobotClient(robot="victim", connect=[node.endpoint]) as c:
         c.wait_until_ready(30)
         assert c.alive
@@ -145,8 +145,6 @@ def test_killed_node_gives_a_clear_error_within_2s(tmp_path) -> None:
 
 
 def test_no_node_at_all(tmp_path) -> None:
-    from tests.conftest import free_port
-
     with RobotClient(robot="nobody", connect=[f"tcp/127.0.0.1:{free_port()}"]) as c:
         t0 = time.monotonic()
         with pytest.raises(RobotUnavailable, match="is `pga sim` running"):

@@ -1,0 +1,358 @@
+"""Grasping from an object's 3D points: plan a grasp, pick, verify, put back or hand over.
+
+The object is known only from its points in one RGB-D frame (`skills.proposals`): no sim
+truth. From the points: the footprint's principal axes (PCA in the table plane), the extents
+along them and the height give grasp candidates; each is tried in turn through IK (mink) and
+time-optimal motion (ruckig), and a pick is verified twice — the gripper must report
+something between its pads, and after the lift the depth camera must no longer see the
+object standing where it was.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from skills import protocol as P
+from skills.errors import PgaError
+from skills.kinematics import ArmKinematics, UnreachableError, top_down_rotation
+from skills.motion import plan_cartesian, plan_joint_move, plan_pose_move
+from skills.robot import GripperResult, MotionStopped, RobotClient
+
+log = logging.getLogger(__name__)
+
+MAX_GRIP_WIDTH = 0.100  # [m] widest grasp: 111.6 mm open pads (shared/ref/gen3_lite.md) - margin
+MIN_GRIP_WIDTH = 0.004  # [m] narrower than this is nothing (a closed gripper's gap)
+PAD_BELOW_TCP = 0.0175  # [m] pads reach this far past the TCP (world/assets/gen3_lite.xml)
+PAD_ABOVE_TCP = 0.0275  # [m] and start this far before it
+GRIPPER_BODY = 0.058  # [m] TCP to the gripper body's face: the body must stay above the object
+TABLE_CLEARANCE = 0.012  # [m] fingertips stay this far above the table (IK keeps 5 mm)
+GRASP_DEPTH = 0.03  # [m] how far below the object's top the TCP goes (tall objects)
+APPROACH = 0.10  # [m] pre-grasp distance above (or before) the grasp pose
+LIFT = 0.12  # [m] lift after closing; the issue's check is >= 10 cm
+PLACE_DROP = 0.006  # [m] release this far above where the object stood
+HANDOVER_HEIGHT = 0.06  # [m] the object's bottom above the handover tray on release
+VERIFY_BAND = 0.015  # [m] depth points below LIFT - this over the footprint mean "still there"
+VERIFY_LOW = 0.015  # [m] ... and above this: 5 sigma of D435-like noise at 1 m (2.8 mm)
+VERIFY_MIN_HEIGHT = 0.02  # [m] flatter objects are verified by the gripper alone
+VERIFY_MAX_FRACTION = 0.25  # more of the footprint than this still occupied: not lifted
+MIN_POINTS = 30  # fewer object points than this is not enough to plan a grasp
+
+
+class GraspError(PgaError):
+    """A pick failed; `reason` is a short machine-readable cause, the message says more."""
+
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class ObjectGeometry:
+    """What the points say about an object standing on the table (world frame)."""
+
+    center: tuple[float, float]  # [m] footprint centre (x, y)
+    yaw: float  # [rad] direction of the footprint's major axis
+    length: float  # [m] extent along the major axis
+    width: float  # [m] extent along the minor axis
+    height: float  # [m] top above the table
+    footprint: np.ndarray = field(repr=False)  # (N, 2) points of the footprint [m]
+
+    @classmethod
+    def from_points(cls, points: np.ndarray, table_z: float = 0.0) -> ObjectGeometry:
+        pts = np.asarray(points, dtype=float)
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        pts = pts[pts[:, 2] > table_z + 0.003]
+        if len(pts) < MIN_POINTS:
+            raise GraspError(
+                "no_points", f"only {len(pts)} points on the object: cannot plan a grasp"
+            )
+        xy = pts[:, :2]
+        mean = xy.mean(axis=0)
+        cov = np.cov((xy - mean).T)
+        evals, evecs = np.linalg.eigh(cov)
+        major = evecs[:, int(np.argmax(evals))]
+        minor = np.array([-major[1], major[0]])
+        along, across = (xy - mean) @ major, (xy - mean) @ minor
+        # Robust extents (the 2nd-98th percentile) and the box centre, not the point mean:
+        # the camera sees one side of an object, so the mean is biased towards it.
+        a0, a1 = np.percentile(along, [2, 98])
+        c0, c1 = np.percentile(across, [2, 98])
+        center = mean + major * (a0 + a1) / 2 + minor * (c0 + c1) / 2
+        height = float(np.percentile(pts[:, 2], 98) - table_z)
+        return cls(
+            center=(float(center[0]), float(center[1])),
+            yaw=float(math.atan2(major[1], major[0])),
+            length=float(a1 - a0),
+            width=float(c1 - c0),
+            height=height,
+            footprint=xy,
+        )
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    """One grasp: the TCP pose at closing, and how to get there."""
+
+    kind: str  # "top" (tool down) or "side" (tool horizontal)
+    position: np.ndarray  # [m] TCP at the grasp
+    rotation: np.ndarray  # (3, 3) tool frame at the grasp
+    approach: np.ndarray  # unit vector the TCP travels along to reach the grasp
+    width: float  # [m] object width between the pads
+    lift_height: float  # [m] height of the object's bottom above the table, in the grasp
+
+    @property
+    def pregrasp(self) -> np.ndarray:
+        return self.position - self.approach * APPROACH
+
+
+def grasp_candidates(geom: ObjectGeometry, table_z: float = 0.0) -> list[GraspPlan]:
+    """Grasps in the order to try them: top-down across the narrow side first."""
+    plans: list[GraspPlan] = []
+    cx, cy = geom.center
+    tcp_z = max(
+        table_z + TABLE_CLEARANCE + PAD_BELOW_TCP,  # fingertips above the table
+        table_z + geom.height - GRASP_DEPTH,  # deep enough on tall objects
+        table_z + geom.height - GRIPPER_BODY + 0.01,  # the gripper body stays above the top
+    )
+    tcp_z = min(tcp_z, table_z + geom.height - 0.004 + PAD_BELOW_TCP)
+    down = np.array([0.0, 0.0, 1.0])
+    # The pads close along the tool x axis: put it across the object (the minor axis).
+    for width, yaw in ((geom.width, geom.yaw + math.pi / 2), (geom.length, geom.yaw)):
+        if MIN_GRIP_WIDTH <= width <= MAX_GRIP_WIDTH:
+            for y in (yaw, yaw + math.pi):
+                plans.append(
+                    GraspPlan(
+                        "top",
+                        np.array([cx, cy, tcp_z]),
+                        top_down_rotation(_wrap(y)),
+                        -down,
+                        width,
+                        0.0,
+                    )
+                )
+    # Side grasp: from the arm's side, tool horizontal, pads across the object's width seen
+    # along the approach; useful for tall objects far out where top-down is out of reach.
+    if geom.height > 0.06:
+        radial = math.atan2(cy, cx)
+        approach = np.array([math.cos(radial), math.sin(radial), 0.0])
+        across = abs(geom.width * math.cos(geom.yaw - radial)) + abs(
+            geom.length * math.sin(geom.yaw - radial)
+        )
+        across = min(across, max(geom.width, geom.length))
+        if MIN_GRIP_WIDTH <= across <= MAX_GRIP_WIDTH:
+            z = table_z + min(geom.height * 0.6, geom.height - 0.02)
+            plans.append(
+                GraspPlan(
+                    "side", np.array([cx, cy, z]), side_rotation(radial), approach, across, 0.0
+                )
+            )
+    return plans
+
+
+def side_rotation(radial: float) -> np.ndarray:
+    """Tool z horizontal along `radial` (away from the base), tool x horizontal, across."""
+    z = np.array([math.cos(radial), math.sin(radial), 0.0])
+    x = np.array([-math.sin(radial), math.cos(radial), 0.0])
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=1)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class PickResult:
+    plan: GraspPlan
+    gripper: GripperResult
+    geometry: ObjectGeometry
+    attempts: int
+
+
+ProgressFn = Callable[[str], None]
+
+
+class Grasper:
+    """Picks, places and hands over with a `RobotClient` and the arm's kinematics."""
+
+    def __init__(self, robot: RobotClient, kin: ArmKinematics | None = None) -> None:
+        self.robot = robot
+        self.kin = kin or ArmKinematics(robot.description())
+        desc = robot.description()
+        self.table_z = float(desc.get("table", {}).get("top_z", 0.0))
+        self.handover = tuple(desc.get("handover_spot", (0.40, 0.28, 0.0)))
+        self.home = np.asarray(desc.get("home", self.kin.home), dtype=float)
+        self._rng = np.random.default_rng(0)
+
+    # -- motion helpers ----------------------------------------------------------------------
+    def _q(self) -> np.ndarray:
+        return np.asarray(self.robot.state().q, dtype=float)
+
+    def move_to(self, position: np.ndarray, rotation: np.ndarray | None, free_yaw: bool = False):
+        traj = plan_pose_move(
+            self.kin, self._q(), position, rotation, free_yaw=free_yaw, rng=self._rng
+        )
+        return self.robot.execute(traj)
+
+    def line_to(self, position: np.ndarray, rotation: np.ndarray | None = None):
+        traj = plan_cartesian(self.kin, self._q(), position, rotation)
+        return self.robot.execute(traj)
+
+    def go_home(self):
+        return self.robot.execute(plan_joint_move(self._q(), self.home, self.kin.limits))
+
+    # -- pick --------------------------------------------------------------------------------
+    def pick(
+        self,
+        points: np.ndarray,
+        verify_frame: Callable[[], P.RGBDFrame] | None = None,
+        retries: int = 1,
+        progress: ProgressFn | None = None,
+    ) -> PickResult:
+        """Pick the object whose world points are `points`; lifted and held on return.
+
+        Tries the best grasp, and on failure `retries` other grasps, then raises GraspError
+        with the reason. `verify_frame` (default: the robot camera) is used to check the lift.
+        """
+        say = progress or (lambda _m: None)
+        geom = ObjectGeometry.from_points(points, self.table_z)
+        plans = grasp_candidates(geom, self.table_z)
+        if not plans:
+            raise GraspError(
+                "too_wide",
+                f"the object is {geom.width * 100:.0f} x {geom.length * 100:.0f} cm across: "
+                f"wider than my gripper's {MAX_GRIP_WIDTH * 100:.0f} cm on both sides",
+            )
+        failures: list[str] = []
+        attempts = 0
+        for plan in plans:
+            if attempts > retries:
+                break
+            try:
+                # Reachability is checked before moving: an unreachable plan is no attempt.
+                self.kin.solve_ik(plan.position, plan.rotation, q_current=self._q(), rng=self._rng)
+                self.kin.solve_ik(plan.pregrasp, plan.rotation, q_current=self._q(), rng=self._rng)
+            except UnreachableError as exc:
+                failures.append(f"{plan.kind} grasp out of reach ({exc})")
+                continue
+            attempts += 1
+            say(f"grasp attempt {attempts}: {plan.kind}, {plan.width * 100:.1f} cm wide")
+            try:
+                return self._try(plan, geom, verify_frame, attempts)
+            except GraspError as exc:
+                failures.append(str(exc))
+                log.info("grasp attempt %d failed: %s", attempts, exc)
+                self._recover()
+            except UnreachableError as exc:
+                failures.append(f"motion planning failed ({exc})")
+                self._recover()
+        if attempts == 0:
+            raise GraspError("unreachable", "I can't reach it: " + "; ".join(failures))
+        raise GraspError("failed", f"the grasp failed {attempts} times: " + "; ".join(failures))
+
+    def _try(
+        self,
+        plan: GraspPlan,
+        geom: ObjectGeometry,
+        verify_frame: Callable[[], P.RGBDFrame] | None,
+        attempt: int,
+    ) -> PickResult:
+        self.robot.open_gripper()
+        self.move_to(plan.pregrasp, plan.rotation)
+        self.line_to(plan.position, plan.rotation)
+        grip = self.robot.close_gripper()
+        if not grip.holding or grip.gap < MIN_GRIP_WIDTH:
+            raise GraspError("empty", "the gripper closed on nothing")
+        lift_to = plan.position + np.array([0.0, 0.0, LIFT])
+        self.line_to(lift_to, plan.rotation)
+        state = self.robot.state()
+        if not state.holding:
+            raise GraspError("slipped", "the object slipped out of the gripper while lifting")
+        frame = (verify_frame or self.robot.camera)()
+        still = occupied_fraction(frame, geom, self.table_z)
+        if still > VERIFY_MAX_FRACTION:
+            raise GraspError(
+                "not_lifted", f"the camera still sees the object on the table ({still:.0%} of it)"
+            )
+        return PickResult(plan, grip, geom, attempt)
+
+    def _recover(self) -> None:
+        """After a failed attempt: open, back off upwards, so the next attempt starts clean."""
+        try:
+            self.robot.open_gripper()
+            state = self.robot.state()
+            up = np.array(state.tcp_pos) + np.array([0.0, 0.0, 0.08])
+            up[2] = max(up[2], self.table_z + 0.20)
+            self.move_to(up, None)
+        except (UnreachableError, MotionStopped) as exc:
+            log.info("recovery move failed (%s); going home", exc)
+            self.go_home()
+
+    # -- after the pick ----------------------------------------------------------------------
+    def put_down(self, pick: PickResult, where: tuple[float, float] | None = None) -> None:
+        """Put the held object back where it stood (or at `where`), release, retreat upwards.
+
+        At a new place a top grasp may turn about the vertical (whatever yaw the arm reaches).
+        """
+        plan = pick.plan
+        x, y = where if where is not None else pick.geometry.center
+        shift = np.array([x - pick.geometry.center[0], y - pick.geometry.center[1], PLACE_DROP])
+        target = plan.position + shift
+        free_yaw = where is not None and plan.kind == "top"
+        self.move_to(target + np.array([0.0, 0.0, LIFT]), plan.rotation, free_yaw=free_yaw)
+        rot = _tool_rotation(self.robot.state())
+        self.line_to(target, rot)
+        self.robot.open_gripper()
+        self.line_to(target - plan.approach * APPROACH, rot)
+
+    def hand_over(self, pick: PickResult) -> None:
+        """Put the held object on the handover tray for the person, step back, go home."""
+        self.put_down(pick, where=(float(self.handover[0]), float(self.handover[1])))
+        self.go_home()
+
+
+def _tool_rotation(state: P.RobotState) -> np.ndarray:
+    """The tool's rotation matrix from a state's wxyz quaternion."""
+    w, x, y, z = state.tcp_quat
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def occupied_fraction(frame: P.RGBDFrame, geom: ObjectGeometry, table_z: float = 0.0) -> float:
+    """Fraction of the object's old footprint where the camera still sees it standing.
+
+    After a lift of `LIFT` nothing of the object is left between `VERIFY_LOW` (above the depth
+    noise of the table) and LIFT - VERIFY_BAND over its old footprint; if it is still
+    standing there, most of the footprint is occupied. Objects flatter than
+    `VERIFY_MIN_HEIGHT` cannot be told from the table this way: 0 is returned for them.
+    """
+    if geom.height < VERIFY_MIN_HEIGHT or len(geom.footprint) == 0:
+        return 0.0
+    lo = table_z + min(VERIFY_LOW, 0.5 * geom.height)
+    pts = frame.points_world()
+    low = pts[(pts[:, 2] > lo) & (pts[:, 2] < table_z + LIFT - VERIFY_BAND)]
+    cell = 0.01  # [m] footprint grid
+    fp = {tuple(c) for c in np.floor(geom.footprint / cell).astype(np.int64)}
+    cells, counts = np.unique(
+        np.floor(low[:, :2] / cell).astype(np.int64), axis=0, return_counts=True
+    )
+    hits = sum(1 for c, n in zip(cells, counts, strict=True) if n >= 3 and tuple(c) in fp)
+    return hits / max(len(fp), 1)
+
+
+def best_proposal_near(
+    boxes_points: Sequence[tuple[tuple[int, int, int, int], np.ndarray]], xy: tuple[float, float]
+) -> int:
+    """Index of the (box, points) pair whose points' centre is closest to `xy` [m]."""
+    d = [float(np.hypot(*(np.median(p[:, :2], axis=0) - xy))) for _, p in boxes_points]
+    return int(np.argmin(d))
