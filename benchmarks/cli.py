@@ -9,6 +9,8 @@ from collections.abc import Sequence
 # name -> module with `main(argv) -> int`
 BENCHMARKS = {
     "render": "benchmarks.render",
+    "grasp": "benchmarks.grasp",
+    "capture": "benchmarks.capture",
 }
 
 

@@ -19,21 +19,24 @@ import numpy as np
 
 from skills import protocol as P
 from skills.errors import PgaError
-from skills.kinematics import ArmKinematics, UnreachableError, top_down_rotation
-from skills.motion import plan_cartesian, plan_joint_move, plan_pose_move
+from skills.kinematics import ArmKinematics, IKConfig, UnreachableError, top_down_rotation
+from skills.motion import plan_cartesian, plan_joint_move, plan_joint_path, plan_pose_move
 from skills.robot import GripperResult, MotionStopped, RobotClient
 
 log = logging.getLogger(__name__)
 
 MAX_GRIP_WIDTH = 0.100  # [m] widest grasp: 111.6 mm open pads (shared/ref/gen3_lite.md) - margin
 MIN_GRIP_WIDTH = 0.004  # [m] narrower than this is nothing (a closed gripper's gap)
-PAD_BELOW_TCP = 0.0175  # [m] pads reach this far past the TCP (world/assets/gen3_lite.xml)
-PAD_ABOVE_TCP = 0.0275  # [m] and start this far before it
+PAD_BELOW_TCP = 0.025  # [m] pads reach this far past the TCP (world/assets/gen3_lite.xml)
+PAD_ABOVE_TCP = 0.020  # [m] and start this far before it
 GRIPPER_BODY = 0.058  # [m] TCP to the gripper body's face: the body must stay above the object
-TABLE_CLEARANCE = 0.012  # [m] fingertips stay this far above the table (IK keeps 5 mm)
+TABLE_CLEARANCE = 0.006  # [m] fingertips stay this far above the table at a grasp ...
+IK_TABLE_MARGIN = 0.002  # [m] ... and IK keeps every gripper geom this far from it
 GRASP_DEPTH = 0.03  # [m] how far below the object's top the TCP goes (tall objects)
-APPROACH = 0.10  # [m] pre-grasp distance above (or before) the grasp pose
-LIFT = 0.12  # [m] lift after closing; the issue's check is >= 10 cm
+APPROACH = 0.10  # [m] pre-grasp distance above the grasp pose (top grasps)
+SIDE_APPROACH = 0.06  # [m] ... and before it (side grasps: the arm cannot fold closer)
+SAFE_HEIGHT = 0.30  # [m] TCP height above the table for joint moves over the objects
+LIFT = 0.15  # [m] lift after closing; a pick counts when the object rose >= 10 cm
 PLACE_DROP = 0.006  # [m] release this far above where the object stood
 HANDOVER_HEIGHT = 0.06  # [m] the object's bottom above the handover tray on release
 VERIFY_BAND = 0.015  # [m] depth points below LIFT - this over the footprint mean "still there"
@@ -41,6 +44,15 @@ VERIFY_LOW = 0.015  # [m] ... and above this: 5 sigma of D435-like noise at 1 m 
 VERIFY_MIN_HEIGHT = 0.02  # [m] flatter objects are verified by the gripper alone
 VERIFY_MAX_FRACTION = 0.25  # more of the footprint than this still occupied: not lifted
 MIN_POINTS = 30  # fewer object points than this is not enough to plan a grasp
+TOP_BAND = 0.01  # [m] points this close to an object's top locate its centre
+PRESHAPE_MARGIN = 0.024  # [m] the pads open this much wider than the object (12 mm a side)
+PAD_THICKNESS = 0.010  # [m] and are this thick (world/assets/gen3_lite.xml)
+PAD_HALF_WIDTH = 0.011  # [m] half their width across the closing direction
+BODY_HALF = (0.033, 0.045)  # [m] gripper body half sizes (x, y) in the tool frame
+COLLISION_POINTS = 12  # more neighbour points than this in the fingers' path: a collision
+# Published pad gap [m] at right_finger_bottom_joint q [rad] (shared/ref/gen3_lite.md).
+_GAP_Q = np.array([0.0, 0.106, 0.212, 0.319, 0.425, 0.531, 0.637, 0.744, 0.78])
+_GAP_M = np.array([111.6, 100.6, 89.0, 76.6, 64.1, 51.7, 34.2, 9.0, 0.0]) / 1000.0
 
 
 class GraspError(PgaError):
@@ -82,8 +94,16 @@ class ObjectGeometry:
         # the camera sees one side of an object, so the mean is biased towards it.
         a0, a1 = np.percentile(along, [2, 98])
         c0, c1 = np.percentile(across, [2, 98])
-        center = mean + major * (a0 + a1) / 2 + minor * (c0 + c1) / 2
         height = float(np.percentile(pts[:, 2], 98) - table_z)
+        # The centre comes from the top: seen from above it is whole, while the side the
+        # camera sees biases the cloud towards the camera.
+        top = pts[:, 2] >= table_z + height - max(TOP_BAND, 0.3 * height)
+        if top.sum() >= MIN_POINTS // 2 and height > TOP_BAND:
+            ta = np.percentile(along[top], [2, 98])
+            tc = np.percentile(across[top], [2, 98])
+            center = mean + major * ta.mean() + minor * tc.mean()
+        else:
+            center = mean + major * (a0 + a1) / 2 + minor * (c0 + c1) / 2
         return cls(
             center=(float(center[0]), float(center[1])),
             yaw=float(math.atan2(major[1], major[0])),
@@ -104,10 +124,11 @@ class GraspPlan:
     approach: np.ndarray  # unit vector the TCP travels along to reach the grasp
     width: float  # [m] object width between the pads
     lift_height: float  # [m] height of the object's bottom above the table, in the grasp
+    approach_distance: float = 0.10  # [m] pre-grasp distance before the grasp pose
 
     @property
     def pregrasp(self) -> np.ndarray:
-        return self.position - self.approach * APPROACH
+        return self.position - self.approach * self.approach_distance
 
 
 def grasp_candidates(geom: ObjectGeometry, table_z: float = 0.0) -> list[GraspPlan]:
@@ -145,12 +166,19 @@ def grasp_candidates(geom: ObjectGeometry, table_z: float = 0.0) -> list[GraspPl
         )
         across = min(across, max(geom.width, geom.length))
         if MIN_GRIP_WIDTH <= across <= MAX_GRIP_WIDTH:
-            z = table_z + min(geom.height * 0.6, geom.height - 0.02)
-            plans.append(
-                GraspPlan(
-                    "side", np.array([cx, cy, z]), side_rotation(radial), approach, across, 0.0
-                )
+            z = table_z + min(geom.height * 0.5, geom.height - 0.02)
+            side = GraspPlan(
+                "side",
+                np.array([cx, cy, z]),
+                side_rotation(radial),
+                approach,
+                across,
+                0.0,
+                approach_distance=SIDE_APPROACH,
             )
+            # After the top grasps: from the side the arm needs low elbow poses whose joint
+            # paths often come too close to the table (measured on the bottles).
+            plans.append(side)
     return plans
 
 
@@ -160,6 +188,58 @@ def side_rotation(radial: float) -> np.ndarray:
     x = np.array([-math.sin(radial), math.cos(radial), 0.0])
     y = np.cross(z, x)
     return np.stack([x, y, z], axis=1)
+
+
+def q_for_gap(gap: float) -> float:
+    """Gripper joint angle [rad] that opens the pads to `gap` [m] (published curve)."""
+    return float(np.interp(np.clip(gap, 0.0, _GAP_M[0]), _GAP_M[::-1], _GAP_Q[::-1]))
+
+
+def _voxel_keys(points: np.ndarray, voxel: float) -> np.ndarray:
+    """One int64 key per point for its voxel (coordinates within +-100 m)."""
+    k = np.floor(np.asarray(points) / voxel).astype(np.int64) + (1 << 20)
+    return (k[:, 0] << 42) | (k[:, 1] << 21) | k[:, 2]
+
+
+def obstacle_points(
+    frame: P.RGBDFrame, object_points: np.ndarray, table_z: float = 0.0, voxel: float = 0.006
+) -> np.ndarray:
+    """Points of everything else standing on the table: the frame minus the object's points
+    (and their neighbouring voxels)."""
+    pts = frame.points_world()
+    pts = pts[pts[:, 2] > table_z + 0.01]
+    own = np.asarray(object_points, dtype=float)
+    shifts = np.array([(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)])
+    grown = (own[:, None, :] + shifts[None, :, :] * voxel).reshape(-1, 3)
+    near_own = np.isin(_voxel_keys(pts, voxel), np.unique(_voxel_keys(grown, voxel)))
+    return pts[~near_own]
+
+
+def finger_collisions(plan: GraspPlan, obstacles: np.ndarray) -> int:
+    """Obstacle points in the path of the pre-shaped fingers and the gripper body.
+
+    In the tool frame (z out of the gripper, x the closing direction): both pads from the
+    pre-grasp down to the grasp, and the gripper body above the grasp.
+    """
+    if len(obstacles) == 0:
+        return 0
+    local = (obstacles - plan.position) @ plan.rotation
+    x, y, z = local[:, 0], local[:, 1], local[:, 2]
+    inner = (plan.width + PRESHAPE_MARGIN) / 2
+    pads = (
+        (np.abs(x) >= inner - 0.002)
+        & (np.abs(x) <= inner + PAD_THICKNESS + 0.003)
+        & (np.abs(y) <= PAD_HALF_WIDTH + 0.003)
+        & (z >= -(PAD_ABOVE_TCP + APPROACH))
+        & (z <= PAD_BELOW_TCP + 0.003)
+    )
+    body = (
+        (np.abs(x) <= BODY_HALF[0] + 0.003)
+        & (np.abs(y) <= BODY_HALF[1] + 0.003)
+        & (z <= -GRIPPER_BODY + 0.003)
+        & (z >= -(GRIPPER_BODY + 0.08))
+    )
+    return int(np.count_nonzero(pads | body))
 
 
 def _wrap(a: float) -> float:
@@ -182,7 +262,9 @@ class Grasper:
 
     def __init__(self, robot: RobotClient, kin: ArmKinematics | None = None) -> None:
         self.robot = robot
-        self.kin = kin or ArmKinematics(robot.description())
+        self.kin = kin or ArmKinematics(
+            robot.description(), IKConfig(collision_margin=IK_TABLE_MARGIN)
+        )
         desc = robot.description()
         self.table_z = float(desc.get("table", {}).get("top_z", 0.0))
         self.handover = tuple(desc.get("handover_spot", (0.40, 0.28, 0.0)))
@@ -204,24 +286,43 @@ class Grasper:
         return self.robot.execute(traj)
 
     def go_home(self):
-        return self.robot.execute(plan_joint_move(self._q(), self.home, self.kin.limits))
+        """Back to the home pose, lifting straight up first when the arm is down low."""
+        try:
+            traj = plan_joint_path(self.kin, self._q(), self.home)
+        except UnreachableError:
+            tcp = np.asarray(self.robot.state().tcp_pos)
+            rot = _tool_rotation(self.robot.state())
+            try:
+                self.line_to(tcp + np.array([0.0, 0.0, 0.15]), rot)
+            except UnreachableError as exc:
+                log.info("could not lift before going home: %s", exc)
+            traj = plan_joint_path(self.kin, self._q(), self.home)
+        return self.robot.execute(traj)
 
     # -- pick --------------------------------------------------------------------------------
     def pick(
         self,
         points: np.ndarray,
+        scene: P.RGBDFrame | None = None,
         verify_frame: Callable[[], P.RGBDFrame] | None = None,
         retries: int = 1,
         progress: ProgressFn | None = None,
     ) -> PickResult:
         """Pick the object whose world points are `points`; lifted and held on return.
 
-        Tries the best grasp, and on failure `retries` other grasps, then raises GraspError
-        with the reason. `verify_frame` (default: the robot camera) is used to check the lift.
+        `scene` (the frame the points came from) shows the neighbours: grasps whose fingers
+        would hit them are tried last. Tries the best grasp, and on failure `retries` other
+        grasps, then raises GraspError with the reason. `verify_frame` (default: the robot
+        camera) is used to check the lift.
         """
         say = progress or (lambda _m: None)
         geom = ObjectGeometry.from_points(points, self.table_z)
         plans = grasp_candidates(geom, self.table_z)
+        if scene is not None and plans:
+            obstacles = obstacle_points(scene, points, self.table_z)
+            hits = [finger_collisions(p, obstacles) for p in plans]
+            order = sorted(range(len(plans)), key=lambda i: (hits[i] > COLLISION_POINTS, i))
+            plans = [plans[i] for i in order]
         if not plans:
             raise GraspError(
                 "too_wide",
@@ -251,6 +352,11 @@ class Grasper:
             except UnreachableError as exc:
                 failures.append(f"motion planning failed ({exc})")
                 self._recover()
+            except MotionStopped as exc:
+                if "stopped by request" in str(exc):
+                    raise
+                failures.append(f"the arm was blocked ({exc})")
+                self._recover()
         if attempts == 0:
             raise GraspError("unreachable", "I can't reach it: " + "; ".join(failures))
         raise GraspError("failed", f"the grasp failed {attempts} times: " + "; ".join(failures))
@@ -262,8 +368,20 @@ class Grasper:
         verify_frame: Callable[[], P.RGBDFrame] | None,
         attempt: int,
     ) -> PickResult:
-        self.robot.open_gripper()
-        self.move_to(plan.pregrasp, plan.rotation)
+        # Open only as wide as needed (pre-shape): the fingers then fit between neighbours.
+        self.robot.gripper("move", q=q_for_gap(plan.width + PRESHAPE_MARGIN))
+        # Arrive from above: a joint move to a point high over the pre-grasp, then straight
+        # lines down, so the arm never sweeps through the objects on the table.
+        for z in (self.table_z + SAFE_HEIGHT, plan.pregrasp[2] + 0.12, plan.pregrasp[2]):
+            high = np.array([plan.pregrasp[0], plan.pregrasp[1], max(z, plan.pregrasp[2])])
+            try:
+                self.move_to(high, plan.rotation)
+                break
+            except UnreachableError:
+                if z <= plan.pregrasp[2]:
+                    raise
+        if high[2] > plan.pregrasp[2] + 1e-3:
+            self.line_to(plan.pregrasp, plan.rotation)
         self.line_to(plan.position, plan.rotation)
         grip = self.robot.close_gripper()
         if not grip.holding or grip.gap < MIN_GRIP_WIDTH:
@@ -283,15 +401,21 @@ class Grasper:
 
     def _recover(self) -> None:
         """After a failed attempt: open, back off upwards, so the next attempt starts clean."""
+        self.robot.open_gripper()
+        state = self.robot.state()
+        up = np.array(state.tcp_pos) + np.array([0.0, 0.0, 0.10])
+        up[2] = max(up[2], self.table_z + 0.20)
         try:
-            self.robot.open_gripper()
-            state = self.robot.state()
-            up = np.array(state.tcp_pos) + np.array([0.0, 0.0, 0.08])
-            up[2] = max(up[2], self.table_z + 0.20)
-            self.move_to(up, None)
+            self.line_to(up, _tool_rotation(state))
+            return
         except (UnreachableError, MotionStopped) as exc:
-            log.info("recovery move failed (%s); going home", exc)
+            log.info("recovery lift failed (%s); going home", exc)
+        try:
             self.go_home()
+        except (UnreachableError, MotionStopped) as exc:
+            # Last resort: the direct joint move home, slow and without the path check.
+            log.warning("no checked path home (%s); moving home directly", exc)
+            self.robot.execute(plan_joint_move(self._q(), self.home, self.kin.limits))
 
     # -- after the pick ----------------------------------------------------------------------
     def put_down(self, pick: PickResult, where: tuple[float, float] | None = None) -> None:
@@ -308,7 +432,7 @@ class Grasper:
         rot = _tool_rotation(self.robot.state())
         self.line_to(target, rot)
         self.robot.open_gripper()
-        self.line_to(target - plan.approach * APPROACH, rot)
+        self.line_to(target - plan.approach * plan.approach_distance, rot)
 
     def hand_over(self, pick: PickResult) -> None:
         """Put the held object on the handover tray for the person, step back, go home."""
@@ -343,11 +467,16 @@ def occupied_fraction(frame: P.RGBDFrame, geom: ObjectGeometry, table_z: float =
     low = pts[(pts[:, 2] > lo) & (pts[:, 2] < table_z + LIFT - VERIFY_BAND)]
     cell = 0.01  # [m] footprint grid
     fp = {tuple(c) for c in np.floor(geom.footprint / cell).astype(np.int64)}
+    # Only the footprint's interior: its rim cells may hold a touching neighbour.
+    interior = {
+        c for c in fp if all((c[0] + dx, c[1] + dy) in fp for dx in (-1, 0, 1) for dy in (-1, 0, 1))
+    }
+    cells_of = interior if len(interior) >= 3 else fp
     cells, counts = np.unique(
         np.floor(low[:, :2] / cell).astype(np.int64), axis=0, return_counts=True
     )
-    hits = sum(1 for c, n in zip(cells, counts, strict=True) if n >= 3 and tuple(c) in fp)
-    return hits / max(len(fp), 1)
+    hits = sum(1 for c, n in zip(cells, counts, strict=True) if n >= 3 and tuple(c) in cells_of)
+    return hits / max(len(cells_of), 1)
 
 
 def best_proposal_near(

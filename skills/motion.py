@@ -56,6 +56,8 @@ SPEED_CANDIDATES = 40
 JERK_PER_ACCELERATION = 10.0  # [1/s] jerk limit = 10 × acceleration limit (no published jerk)
 SPLINE_OVERSAMPLE = 10  # evaluations per knot interval when bounding q'(s) and q''(s)
 JOIN_TOLERANCE = 1e-6  # [rad], [rad/s] trajectories must meet this closely to concatenate
+JOINT_PATH_CLEARANCE = 0.015  # [m] a joint move's arm geoms stay this far above the table
+VIA_POSITION = np.array([0.22, 0.0, 0.40])  # [m] high over the table: the detour's via pose
 
 
 def _sample_ruckig(traj: Trajectory, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -131,9 +133,47 @@ def plan_pose_move(
     rng: np.random.Generator | None = None,
     dt: float = SAMPLE_DT,
 ) -> JointTrajectory:
-    """IK for the pose (see `ArmKinematics.solve_ik`), then a joint move there."""
+    """IK for the pose (see `ArmKinematics.solve_ik`), then a joint move there.
+
+    A joint-space move can swing the arm through the table even when both ends are clear;
+    the path is checked, and when it dips too low the move goes through a via pose high
+    over the table instead.
+    """
     q_goal = kin.solve_ik(target_pos, target_rot, free_yaw=free_yaw, q_current=q_from, rng=rng)
-    return plan_joint_move(q_from, q_goal, kin.limits, dt=dt)
+    return plan_joint_path(kin, q_from, q_goal, rng=rng, dt=dt)
+
+
+def path_clearance(kin: ArmKinematics, traj: JointTrajectory, stride: int = 10) -> float:
+    """Smallest distance [m] between the arm and the table along a trajectory."""
+    qs = np.asarray(traj.positions)
+    idx = sorted({*range(0, len(qs), stride), len(qs) - 1})
+    return min(kin.table_clearance(qs[i]) for i in idx)
+
+
+def plan_joint_path(
+    kin: ArmKinematics,
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    *,
+    rng: np.random.Generator | None = None,
+    dt: float = SAMPLE_DT,
+) -> JointTrajectory:
+    """A joint move that keeps `JOINT_PATH_CLEARANCE` from the table (via a high pose if needed)."""
+    direct = plan_joint_move(q_from, q_to, kin.limits, dt=dt)
+    if path_clearance(kin, direct) >= JOINT_PATH_CLEARANCE:
+        return direct
+    q_via = kin.solve_ik(
+        VIA_POSITION, top_down_rotation(0.0), free_yaw=True, q_current=q_from, rng=rng
+    )
+    legs = [
+        plan_joint_move(q_from, q_via, kin.limits, dt=dt),
+        plan_joint_move(q_via, q_to, kin.limits, dt=dt),
+    ]
+    if min(path_clearance(kin, leg) for leg in legs) < JOINT_PATH_CLEARANCE:
+        raise UnreachableError(
+            "no joint path keeps the arm clear of the table, even through the pose above it"
+        )
+    return concatenate(legs)
 
 
 def _line_path(

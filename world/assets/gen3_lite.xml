@@ -142,7 +142,7 @@
     <position name="joint_5" class="gen3_lite" joint="joint_5" ctrlrange="-2.57 2.57" forcerange="-7 7" kp="100"/>
     <position name="joint_6" class="gen3_lite" joint="joint_6" ctrlrange="-2.59 2.59" forcerange="-7 7" kp="100"/>
     <position name="gripper" class="gen3_lite" joint="right_finger_joint" ctrlrange="0 0.0558"
-              forcerange="-25 25" kp="1500"/>
+              forcerange="-40 40" kp="1500"/>
   </actuator>
 
   <keyframe>
