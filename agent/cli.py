@@ -104,6 +104,10 @@ def build_parser() -> argparse.ArgumentParser:
     snap.add_argument("--noise", action="store_true", help="D435-like depth noise")
     snap.set_defaults(func=_sim_snapshot)
 
+    from agent import robot_cli
+
+    robot_cli.add_parser(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
+
     bench = sub.add_parser("bench", help="run a benchmark; results go to benchmarks/results/")
     bench.add_argument("name", help="benchmark name (render, …)")
     bench.add_argument("bench_args", nargs=argparse.REMAINDER, help="options of that benchmark")
@@ -118,6 +122,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.DEBUG if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    if args.command == "robot":
+        _offscreen_gl()
     handler: Handler = args.func
     from skills.errors import PgaError  # light: no heavy imports
 

@@ -1,0 +1,135 @@
+"""Grasp planning from points, and picking / capturing through the sim node."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from skills.grasp import (
+    MAX_GRIP_WIDTH,
+    Grasper,
+    GraspError,
+    ObjectGeometry,
+    finger_collisions,
+    grasp_candidates,
+    q_for_gap,
+)
+from skills.robot import RobotClient
+from world import gripper as G
+
+
+def _box_points(center, size, yaw, n=4000, seed=0, visible_side=False):
+    """Points on the top and sides of a box standing on the table (world frame)."""
+    rng = np.random.default_rng(seed)
+    lx, ly, h = size
+    local = rng.uniform([-lx / 2, -ly / 2, 0], [lx / 2, ly / 2, h], size=(n, 3))
+    face = rng.integers(0, 3, n)
+    local[face == 0, 2] = h  # top
+    local[face == 1, 0] = -lx / 2 if visible_side else np.sign(local[face == 1, 0]) * lx / 2
+    local[face == 2, 1] = np.sign(local[face == 2, 1]) * ly / 2
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    return local @ rot.T + [*center, 0.0]
+
+
+def test_geometry_of_a_rotated_box() -> None:
+    pts = _box_points((0.3, 0.1), (0.12, 0.05, 0.08), yaw=0.6)
+    g = ObjectGeometry.from_points(pts)
+    assert g.center == pytest.approx((0.3, 0.1), abs=0.004)
+    assert g.length == pytest.approx(0.12, abs=0.006) and g.width == pytest.approx(0.05, abs=0.004)
+    assert g.height == pytest.approx(0.08, abs=0.003)
+    assert min(abs(g.yaw - 0.6), abs(abs(g.yaw - 0.6) - math.pi)) < 0.05
+
+
+def test_top_view_centre_is_not_biased_by_the_visible_side() -> None:
+    pts = _box_points((0.3, 0.0), (0.07, 0.07, 0.12), yaw=0.0, visible_side=True)
+    g = ObjectGeometry.from_points(pts)
+    assert g.center == pytest.approx((0.3, 0.0), abs=0.005)
+
+
+def test_candidates_close_across_the_narrow_side_first() -> None:
+    g = ObjectGeometry.from_points(_box_points((0.3, 0.0), (0.14, 0.06, 0.03), yaw=0.0))
+    plans = grasp_candidates(g)
+    assert plans[0].kind == "top" and plans[0].width == pytest.approx(0.06, abs=0.005)
+    closing = plans[0].rotation[:, 0]  # the pads close along tool x
+    assert abs(closing[1]) > 0.99, "across the box's narrow (y) side"
+    assert plans[0].position[2] - 0.025 >= 0.005, "fingertips stay above the table"
+
+
+def test_too_wide_objects_have_no_grasp() -> None:
+    g = ObjectGeometry.from_points(_box_points((0.3, 0.0), (0.2, 0.15, 0.03), yaw=0.0))
+    assert MAX_GRIP_WIDTH < 0.15
+    assert grasp_candidates(g) == []
+
+
+def test_neighbours_in_the_fingers_path_are_counted() -> None:
+    g = ObjectGeometry.from_points(_box_points((0.3, 0.0), (0.06, 0.06, 0.08), yaw=0.0))
+    plan = grasp_candidates(g)[0]
+    across = plan.rotation[:, 0]
+    beside = np.array([0.3, 0.0, 0.05]) + across * (plan.width / 2 + 0.018)
+    wall = beside + np.random.default_rng(1).normal(0, 0.002, size=(200, 3))
+    assert finger_collisions(plan, wall) > 50
+    far = wall + np.array([0.0, 0.0, 0.5])
+    assert finger_collisions(plan, far) == 0
+
+
+def test_gap_curve_matches_the_robot_model() -> None:
+    for gap in (0.1, 0.07, 0.03):
+        assert G.gap_from_q(q_for_gap(gap)) == pytest.approx(gap, abs=1e-4)
+
+
+def test_too_few_points_is_a_clear_error() -> None:
+    with pytest.raises(GraspError, match="points"):
+        ObjectGeometry.from_points(np.zeros((5, 3)) + [0.3, 0, 0.05])
+
+
+@pytest.fixture(scope="module")
+def robot(sim_node):
+    with RobotClient(connect=[sim_node.endpoint]) as c:
+        c.wait_until_ready(30)
+        yield c
+
+
+def test_pick_put_back_and_hand_over_in_the_sim(robot: RobotClient) -> None:
+    from benchmarks.common import iou
+    from skills.proposals import propose
+
+    robot.sim_reset("sparse", 2)
+    robot.sim_place("mug_01", pose=(0.30, -0.12, 0.4))
+    frame = robot.camera()
+    truth = {o["name"]: o for o in robot.sim_objects(boxes=True)}["mug_01"]
+    prop = max(propose(frame), key=lambda p: iou(p.box, truth["box"]))
+    grasper = Grasper(robot)
+    pick = grasper.pick(prop.points, scene=frame)
+    held = {o["name"]: o for o in robot.sim_objects()}["mug_01"]
+    assert held["held"] and held["pos"][2] > 0.10
+    grasper.put_down(pick)
+    back = {o["name"]: o for o in robot.sim_objects()}["mug_01"]
+    assert not back["held"] and math.dist(back["pos"][:2], truth["pos"][:2]) < 0.03
+    assert back["pos"][2] == pytest.approx(0.0, abs=0.005), "standing on the table again"
+    grasper.go_home()
+
+
+def test_rotate_and_capture_in_the_sim(robot: RobotClient) -> None:
+    from benchmarks.common import iou
+    from skills.capture import rotate_and_capture
+    from skills.proposals import propose
+
+    robot.sim_reset("sparse", 3)
+    robot.sim_place("can_11", spot="show")
+    before = {o["name"]: o for o in robot.sim_objects()}["can_11"]["pos"]
+    frame = robot.camera()
+    prop = min(propose(frame), key=lambda p: math.dist(p.centroid[:2], (0.33, 0.0)))
+    ious: list[float] = []
+
+    def score(view) -> None:
+        truth = {o["name"]: o for o in robot.sim_objects(boxes=True)}["can_11"]
+        ious.append(iou(view.box, truth["box"]))
+
+    result = rotate_and_capture(Grasper(robot), prop.points, n_views=4, on_view=score)
+    assert len(result.views) == 4 and min(ious) >= 0.5
+    assert len({v.spin for v in result.views}) >= 3, "the views turn the object"
+    after = {o["name"]: o for o in robot.sim_objects()}["can_11"]["pos"]
+    assert math.dist(before[:2], after[:2]) < 0.03
