@@ -9,6 +9,7 @@ from collections.abc import Sequence
 # name -> module with `main(argv) -> int`
 BENCHMARKS = {
     "render": "benchmarks.render",
+    "proposals": "benchmarks.proposals",
     "grasp": "benchmarks.grasp",
     "capture": "benchmarks.capture",
 }

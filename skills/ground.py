@@ -173,7 +173,7 @@ def build_model(cfg: GrounderConfig):
     torch = _torch()
     nn = torch.nn
 
-    class GrounderNet(nn.Module):
+    class GrounderNet(nn.Module):  # type: ignore[name-defined]
         def __init__(self) -> None:
             super().__init__()
             self.cfg = cfg
