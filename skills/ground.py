@@ -383,3 +383,28 @@ class Grounder:
 
     def copy(self) -> Grounder:
         return Grounder.from_bytes(self.to_bytes())
+
+
+def frame_input(frame, proposals, encoder) -> FrameInput:
+    """The grounder's view of a frame: visual embeddings + geometry of its proposals.
+
+    `proposals` is a `skills.proposals.Proposals` (or a sequence of proposals with `box`,
+    `centroid` and `height`); `encoder` an `Encoder` (skills.encoder).
+    """
+    props = list(proposals)
+    boxes = np.array([p.box for p in props], dtype=np.float64).reshape(-1, 4)
+    if len(props) == 0:
+        return FrameInput(
+            np.zeros((0, encoder.dim), dtype=np.float32),
+            np.zeros((0, GEOMETRY_DIM), dtype=np.float32),
+        )
+    visual = encoder.embed(frame.rgb, boxes)
+    k = frame.intrinsics
+    geometry = geometry_features(
+        boxes,
+        (k.width, k.height),
+        np.array([p.centroid for p in props]),
+        np.array([p.height for p in props]),
+        frame.rgb,
+    )
+    return FrameInput(np.asarray(visual, dtype=np.float32), geometry)

@@ -545,6 +545,8 @@ class SimNode:
             item = {
                 "name": name,
                 "category": inst.category,
+                "noun": inst.noun,
+                "colour": inst.colour,
                 "pos": pos.tolist(),
                 "quat": quat.tolist(),
                 "on_table": name in on_table,
