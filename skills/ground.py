@@ -160,6 +160,8 @@ class TrainExample:
     target: int  # index into the frame's proposals, or NOT_HERE
     weight: float = 1.0
     group: str = field(default="")  # e.g. "generic" / "personal" for reporting
+    soft: np.ndarray | None = None  # (N + 1,) target distribution instead of `target`
+    # (distillation from another model: "learning without forgetting")
 
 
 def _torch():
@@ -220,14 +222,18 @@ def _collate(examples: Sequence[TrainExample], cfg: GrounderConfig):
     geo = np.zeros((b, n, cfg.geometry_dim), dtype=np.float32)
     mask = np.zeros((b, n), dtype=bool)
     text = np.stack([e.text for e in examples]).astype(np.float32)
-    target = np.zeros(b, dtype=np.int64)
+    target = np.zeros((b, n + 1), dtype=np.float32)  # a distribution per example
     weight = np.array([e.weight for e in examples], dtype=np.float32)
     for i, e in enumerate(examples):
         k = len(e.frame)
         vis[i, :k] = e.frame.visual
         geo[i, :k] = e.frame.geometry
         mask[i, :k] = True
-        target[i] = n if e.target == NOT_HERE else e.target
+        if e.soft is not None:
+            target[i, :k] = e.soft[:k]
+            target[i, n] = e.soft[k]
+        else:
+            target[i, n if e.target == NOT_HERE else e.target] = 1.0
     return (torch.from_numpy(vis), torch.from_numpy(geo), torch.from_numpy(text),
             torch.from_numpy(mask), torch.from_numpy(target), torch.from_numpy(weight))  # fmt: skip
 
@@ -235,9 +241,15 @@ def _collate(examples: Sequence[TrainExample], cfg: GrounderConfig):
 def eq3_loss(logits, target, weight=None):
     """The paper's Eq. 3: -log P(right box | image, utterance), averaged (weighted).
 
-    `logits` (B, N + 1) include the "not here" slot last; `target` indexes into them."""
+    `logits` (B, N + 1) include the "not here" slot last. `target` is either the index of
+    the right answer (B,) or a target distribution (B, N + 1): one-hot rows are exactly
+    Eq. 3, soft rows distil another model's answer."""
     torch = _torch()
-    nll = torch.nn.functional.cross_entropy(logits, target, reduction="none")
+    logp = torch.log_softmax(logits, dim=1)
+    if target.dim() == 1:
+        nll = -logp.gather(1, target[:, None]).squeeze(1)
+    else:
+        nll = -(target * logp).sum(1)
     if weight is None:
         return nll.mean()
     return (nll * weight).sum() / weight.sum().clamp(min=1e-9)

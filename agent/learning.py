@@ -1,0 +1,308 @@
+"""What the robot learns, step by step: the Reminiscence, teaching an object, propagation,
+and personal fine-tuning (the paper's Sec. III, Algorithm 1).
+
+These functions compose the skills (camera, proposals, encoder, rotate-and-capture,
+propagation, grounder) with the memory graph; the CLI (`pga remember`, `pga teach`,
+`pga train personal`) and the dialogue manager call them. Every step writes to memory in its
+own transactions, so an interrupted step loses at most the table it was on.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from skills.errors import PgaError
+
+log = logging.getLogger(__name__)
+
+Progress = Callable[[float, str], None]
+ShouldStop = Callable[[], bool]
+
+KINDS = ("sparse", "heterogeneous", "homogeneous", "cluttered")
+DEFAULT_REMINISCENCE = 400  # N, the paper's Reminiscence size
+SHOW_RADIUS = 0.07  # [m] a proposal this close to the show spot is "the object in front"
+
+
+def _noop(_f: float, _m: str) -> None:
+    pass
+
+
+def encode_png(rgb: np.ndarray) -> bytes:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(rgb).save(buf, format="PNG", compress_level=1)
+    return buf.getvalue()
+
+
+def decode_png(data: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
+
+
+@dataclass(eq=False)
+class Observation:
+    """One camera frame with its proposals and what the grounder sees of them."""
+
+    frame: object  # skills.protocol.RGBDFrame
+    proposals: list  # skills.proposals.Proposal
+    features: object  # skills.ground.FrameInput
+
+    @property
+    def boxes(self) -> np.ndarray:
+        return np.array([p.box for p in self.proposals], dtype=np.float64).reshape(-1, 4)
+
+
+def observe(robot, encoder) -> Observation:
+    """Camera -> proposals -> embeddings and geometry."""
+    from skills.ground import frame_input
+    from skills.proposals import propose
+
+    frame = robot.camera()
+    props = list(propose(frame))
+    return Observation(frame, props, frame_input(frame, props, encoder))
+
+
+def store_observation(
+    memory,
+    obs: Observation,
+    kind: str,
+    encoder_id: str,
+    scene: str | None = None,
+    labels: Sequence[int | None] | None = None,
+    source: str | None = None,
+    is_initial: Sequence[bool] | None = None,
+    object_id: int | None = None,
+    teach_id: int | None = None,
+) -> tuple[int, list[int]]:
+    """Save the frame as an image of `kind` and its proposals as nodes; returns the ids."""
+    frame = obs.frame
+    geometry = np.asarray(obs.features.geometry, dtype=np.float32)  # type: ignore[attr-defined]
+    image = memory.add_image(
+        kind,
+        encode_png(frame.rgb),  # type: ignore[attr-defined]
+        frame.intrinsics.width,  # type: ignore[attr-defined]
+        frame.intrinsics.height,  # type: ignore[attr-defined]
+        scene=scene,
+        meta={"geometry": np.round(geometry, 5).tolist()},
+        object_id=object_id,
+        teach_id=teach_id,
+    )
+    if not obs.proposals:
+        return image.id, []
+    nodes = memory.add_nodes(
+        image.id,
+        obs.boxes,
+        np.asarray(obs.features.visual, dtype=np.float32),  # type: ignore[attr-defined]
+        encoder_id,
+        labels=labels,
+        source=source,
+        is_initial=is_initial,
+    )
+    return image.id, nodes
+
+
+# -- the Reminiscence ------------------------------------------------------------------------
+@dataclass
+class RememberStats:
+    tables: int = 0  # captured in this run
+    skipped: int = 0  # already in memory (resumed)
+    nodes: int = 0
+    seconds: float = 0.0
+
+
+def remember(
+    robot,
+    memory,
+    encoder,
+    household: str,
+    n: int = DEFAULT_REMINISCENCE,
+    seed: int = 0,
+    kinds: Sequence[str] = KINDS,
+    progress: Progress | None = None,
+    should_stop: ShouldStop | None = None,
+) -> RememberStats:
+    """Build the Reminiscence: N seeded tables of the household, captured and stored.
+
+    Resumable and idempotent: a table already in memory (by its scene name) is skipped.
+    """
+    say = progress or _noop
+    stop = should_stop or (lambda: False)
+    stats = RememberStats()
+    t0 = time.monotonic()
+    for i in range(n):
+        if stop():
+            break
+        kind = kinds[i % len(kinds)]
+        scene = f"{household}/{kind}/{seed + i}"
+        if memory.has_scene(scene, kind="reminiscence"):
+            stats.skipped += 1
+            continue
+        robot.sim_reset(kind, seed + i, household=household)
+        obs = observe(robot, encoder)
+        _, nodes = store_observation(memory, obs, "reminiscence", encoder.encoder_id, scene=scene)
+        stats.tables += 1
+        stats.nodes += len(nodes)
+        say((i + 1) / n, f"I've looked at {i + 1} of {n} tables")
+    stats.seconds = time.monotonic() - t0
+    return stats
+
+
+# -- teaching --------------------------------------------------------------------------------
+@dataclass
+class TeachResult:
+    object_id: int
+    teach_id: int
+    views: int
+    initial_node: int
+    view_nodes: list[int] = field(default_factory=list)
+
+
+def show_spot_proposal(obs: Observation, show_spot: Sequence[float]):
+    """The proposal standing on the show spot (the object the person is showing), or None."""
+    near = [p for p in obs.proposals if math.dist(p.centroid[:2], show_spot[:2]) < SHOW_RADIUS]
+    return min(near, key=lambda p: math.dist(p.centroid[:2], show_spot[:2])) if near else None
+
+
+def teach(
+    robot,
+    memory,
+    encoder,
+    owner: str,
+    name: str,
+    paraphrases: Sequence[str] = (),
+    target_box: Sequence[float] | None = None,
+    n_views: int = 10,
+    progress: Progress | None = None,
+    should_stop: ShouldStop | None = None,
+) -> TeachResult:
+    """Learn one personal object from the person showing it (Sec. III-B).
+
+    The shown object is the proposal on the show spot, or the one whose box is `target_box`
+    (when the person described it: "the blue mug on the left is my coffee mug"). The initial
+    image becomes the object's taught node (its other proposals stay unlabelled nodes), the
+    rotate-and-capture views its view nodes. The teach is journalled in memory: when it does
+    not finish, `rollback_teach` undoes it.
+    """
+    from skills.boxes import iou
+    from skills.capture import rotate_and_capture
+    from skills.grasp import Grasper
+
+    say = progress or _noop
+    obs = observe(robot, encoder)
+    if target_box is not None:
+        scored = [(iou(p.box, target_box), i) for i, p in enumerate(obs.proposals)]
+        best = max(scored, default=(0.0, -1))
+        target = obs.proposals[best[1]] if best[0] > 0.5 else None
+    else:
+        show = robot.description().get("show_spot", (0.33, 0.0))
+        target = show_spot_proposal(obs, show)
+    if target is None:
+        raise TeachError("I can't see an object on the show spot — put it there and tell me again")
+    owner_rec = memory.ensure_user(owner)
+    existing = memory.find_object(owner_rec.id, name)
+    obj = existing or memory.add_object(owner_rec.id, name, paraphrases)
+    if existing is not None and paraphrases:
+        memory.set_paraphrases(obj.id, sorted(set(obj.paraphrases) | set(paraphrases)))
+    session = memory.begin_teach(obj.id, new_object=existing is None)
+    idx = obs.proposals.index(target)
+    labels = [obj.id if i == idx else None for i in range(len(obs.proposals))]
+    initial = [i == idx for i in range(len(obs.proposals))]
+    _, nodes = store_observation(
+        memory, obs, "taught", encoder.encoder_id, labels=labels, source="taught",
+        is_initial=initial, object_id=obj.id, teach_id=session.id,
+    )  # fmt: skip
+    say(0.05, "looking at it from every side")
+    grasper = Grasper(robot)
+    view_nodes: list[int] = []
+
+    def store_view(view) -> None:
+        from skills.ground import FrameInput
+
+        vis = encoder.embed(view.frame.rgb, np.array([view.box], dtype=np.float64))
+        geo = np.zeros((1, obs.features.geometry.shape[1]), dtype=np.float32)  # type: ignore[attr-defined]
+        vobs = Observation(view.frame, [_ViewProposal(view.box)], FrameInput(vis, geo))
+        _, ids = store_observation(
+            memory, vobs, "view", encoder.encoder_id, labels=[obj.id], source="view",
+            object_id=obj.id, teach_id=session.id,
+        )  # fmt: skip
+        view_nodes.extend(ids)
+
+    rotate_and_capture(
+        grasper, target.points, n_views=n_views, on_view=store_view, should_stop=should_stop,
+        progress=lambda f, m: say(0.05 + 0.9 * f, m),
+    )  # fmt: skip
+    memory.advance_teach(session.id, "captured")
+    return TeachResult(obj.id, session.id, len(view_nodes), nodes[idx], view_nodes)
+
+
+@dataclass(frozen=True)
+class _ViewProposal:
+    """A view's crop, shaped like a proposal for `store_observation`."""
+
+    box: tuple[int, int, int, int]
+
+
+class TeachError(PgaError):
+    """Teaching could not start; the message is for the person."""
+
+
+# -- propagation -----------------------------------------------------------------------------
+@dataclass
+class PropagationStats:
+    objects: int
+    nodes: int
+    propagated: dict[int, int]  # object id -> nodes labelled by propagation
+    iterations: int
+    seconds: float
+
+
+def run_propagation(memory, encoder_id: str, config=None, views: bool = True) -> PropagationStats:
+    """Propagate the taught / view / corrected labels over every node (Sec. III-C).
+
+    `views=False` is PassivePGA: only the taught images seed the propagation.
+    """
+    from skills.propagate import propagate
+
+    t0 = time.monotonic()
+    table = memory.node_table(encoder_id=encoder_id)
+    memory.clear_labels(source="propagated")
+    if len(table) == 0:
+        return PropagationStats(0, 0, {}, 0, 0.0)
+    fixed = table.fixed.copy()
+    if not views:
+        fixed &= table.sources != "view"
+    object_ids = sorted({int(v) for v in table.labels[fixed] if v >= 0})
+    if not object_ids:
+        return PropagationStats(0, len(table), {}, 0, time.monotonic() - t0)
+    index = {oid: k for k, oid in enumerate(object_ids)}
+    labels = np.array(
+        [index[int(v)] if f and v >= 0 else -1 for v, f in zip(table.labels, fixed, strict=True)]
+    )
+    # Nodes out of play (views in PassivePGA, a person's "none of mine") neither vote nor move.
+    active = np.ones(len(table), dtype=bool)
+    if not views:
+        active &= table.sources != "view"
+    emb = np.asarray(table.embeddings(), dtype=np.float32)[active]
+    result = propagate(emb, labels[active], fixed[active], table.is_initial[active], config)
+    ids = table.ids[active]
+    free = ~fixed[active]
+    new = result.labels[free]
+    node_ids = ids[free]
+    conf = result.confidence[free]
+    keep = new >= 0
+    memory.set_labels(
+        node_ids[keep], [object_ids[int(k)] for k in new[keep]], "propagated", conf[keep]
+    )
+    counts = {oid: int((new == k).sum()) for oid, k in index.items()}
+    return PropagationStats(
+        len(object_ids), len(table), counts, int(result.iterations), time.monotonic() - t0
+    )

@@ -1,0 +1,213 @@
+"""Personal fine-tuning: the grounder learns the person's names for their own things (Sec. III-D).
+
+Training data is O^K after propagation: every node labelled taught, view, propagated or
+corrected, with its image's other proposals as the wrong answers (Eq. 3), and the personal
+indicator and its paraphrases as the text. Two things keep the generic grounding intact
+(the paper's Generic column): the weights are pulled towards the generic model's, and on the
+home's own tables the fine-tuned model is distilled towards the generic model's answers to
+generic expressions ("learning without forgetting") — no labels needed for that.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+Progress = Callable[[float, str], None]
+
+PERSONAL_SOURCES = ("taught", "view", "propagated", "corrected")
+VIEW_NEGATIVES = 5  # wrong answers added to a view image (it has only the held object)
+ABSENT_WEIGHT = 0.3  # tables with no node of the object: "not here" (propagation may miss some)
+ABSENT_PER_OBJECT = 20
+DISTIL_TABLES = 60  # home tables the generic answers are distilled on
+DISTIL_PER_TABLE = 3
+SOURCE_WEIGHT = {"taught": 3.0, "view": 1.5, "corrected": 3.0, "propagated": 1.0}
+GENERIC_NOUNS = ("bottle", "pill bottle", "mug", "cup", "wallet", "phone", "remote",
+                 "glasses case", "book", "ball", "toothbrush", "tube", "keys", "box", "can",
+                 "sponge", "jar")  # fmt: skip
+GENERIC_COLOURS = ("white", "black", "red", "blue", "green", "yellow", "brown", "grey", "orange")
+GENERIC_PLACES = ("on the left", "on the right", "in front", "at the back")
+
+
+def indicator_texts(owner: str, name: str, paraphrases: Sequence[str] = ()) -> list[str]:
+    """What a person may say for their object: "my X", "Anna's X", the paraphrases."""
+    out = []
+    for n in (name, *paraphrases):
+        n = n.strip()
+        if not n:
+            continue
+        bare = n[3:] if n.lower().startswith("my ") else n
+        out += [f"my {bare}", f"{owner}'s {bare}", f"the {bare}"]
+    return list(dict.fromkeys(out))
+
+
+def _frames_by_image(memory, table, emb: np.ndarray):
+    """Per image id: (node row indices in order, FrameInput)."""
+    from skills.ground import GEOMETRY_DIM, FrameInput
+
+    rows: dict[int, list[int]] = {}
+    for r, img in enumerate(table.image_ids):
+        rows.setdefault(int(img), []).append(r)
+    frames = {}
+    for img, idx in rows.items():
+        meta = memory.get_image(img).meta
+        geo = np.asarray(meta.get("geometry", []), dtype=np.float32)
+        if geo.shape != (len(idx), GEOMETRY_DIM):
+            geo = np.zeros((len(idx), GEOMETRY_DIM), dtype=np.float32)
+        frames[img] = (idx, FrameInput(emb[idx], geo))
+    return frames
+
+
+@dataclass
+class PersonalData:
+    examples: list  # skills.ground.TrainExample
+    objects: list[int]
+    counts: dict[str, int]
+
+
+def personal_examples(
+    memory, encoder_id: str, text_encoder, rng: np.random.Generator, generic=None
+) -> PersonalData:
+    """Eq. 3 examples from O^K (and distillation examples when `generic` is given)."""
+    from skills.ground import NOT_HERE, FrameInput, TrainExample
+
+    table = memory.node_table(encoder_id=encoder_id)
+    emb = np.asarray(table.embeddings(), dtype=np.float32)
+    frames = _frames_by_image(memory, table, emb)
+    users = {u.id: u.name for u in memory.list_users()}
+    objects = {o.id: o for o in memory.list_objects()}
+    texts = {oid: indicator_texts(users.get(o.owner, "my"), o.name, o.paraphrases)
+             for oid, o in objects.items()}  # fmt: skip
+    pending: list[tuple[FrameInput, str, int, float]] = []
+    counts = dict.fromkeys(PERSONAL_SOURCES, 0)
+    labelled = [
+        r for r in range(len(table))
+        if table.labels[r] in objects and table.sources[r] in PERSONAL_SOURCES
+    ]  # fmt: skip
+    label_of = table.labels
+    for r in labelled:
+        oid = int(label_of[r])
+        src = str(table.sources[r])
+        idx, frame = frames[int(table.image_ids[r])]
+        options = texts[oid]
+        text = options[int(rng.integers(len(options)))]
+        if len(idx) == 1:  # a view: the held object alone; add look-alike wrong answers
+            others = np.flatnonzero(label_of != oid)
+            if len(others) == 0:
+                continue
+            sims = emb[others] @ emb[r]
+            hard = others[np.argsort(-sims)[: VIEW_NEGATIVES * 3]]
+            neg = rng.choice(hard, size=min(VIEW_NEGATIVES, len(hard)), replace=False)
+            pick = np.concatenate([[r], neg])
+            order = rng.permutation(len(pick))
+            vis = emb[pick[order]]
+            geo = np.zeros((len(pick), frame.geometry.shape[1]), dtype=np.float32)
+            target = int(np.flatnonzero(order == 0)[0])
+            pending.append((FrameInput(vis, geo), text, target, SOURCE_WEIGHT[src]))
+        else:
+            pending.append((frame, text, idx.index(r), SOURCE_WEIGHT[src]))
+        counts[src] += 1
+    # "Not here": home tables where none of the object's nodes is.
+    tables = [img for img in frames if len(frames[img][0]) > 1]
+    for oid in objects:
+        has = {int(table.image_ids[r]) for r in np.flatnonzero(label_of == oid)}
+        without = [img for img in tables if img not in has]
+        for img in rng.permutation(len(without))[:ABSENT_PER_OBJECT]:
+            frame = frames[without[int(img)]][1]
+            options = texts[oid]
+            pending.append((frame, options[int(rng.integers(len(options)))], NOT_HERE,
+                            ABSENT_WEIGHT))  # fmt: skip
+    vectors = text_encoder.embed([p[1] for p in pending]) if pending else np.zeros((0, 384))
+    examples = [
+        TrainExample(f, vectors[k], target, weight=w, group="personal")
+        for k, (f, _, target, w) in enumerate(pending)
+    ]
+    if generic is not None and tables:
+        examples += distillation_examples(
+            generic, [frames[i][1] for i in tables], text_encoder, rng
+        )
+    return PersonalData(examples, sorted(objects), counts)
+
+
+def distillation_examples(generic, frames: Sequence, text_encoder, rng: np.random.Generator):
+    """Generic expressions on the home's own tables, with the generic model's answers as soft
+    targets: fine-tuning then keeps answering them as the generic model did."""
+    from skills.ground import NOT_HERE, TrainExample
+
+    chosen = [frames[int(i)] for i in rng.permutation(len(frames))[:DISTIL_TABLES]]
+    texts, pairs = [], []
+    for frame in chosen:
+        for _ in range(DISTIL_PER_TABLE):
+            noun = GENERIC_NOUNS[int(rng.integers(len(GENERIC_NOUNS)))]
+            r = rng.random()
+            if r < 0.4:
+                t = f"the {GENERIC_COLOURS[int(rng.integers(len(GENERIC_COLOURS)))]} {noun}"
+            elif r < 0.7:
+                t = f"the {noun} {GENERIC_PLACES[int(rng.integers(len(GENERIC_PLACES)))]}"
+            else:
+                t = f"the {noun}"
+            texts.append(t)
+            pairs.append(frame)
+    if not texts:
+        return []
+    vectors = text_encoder.embed(texts)
+    out = []
+    for frame, v in zip(pairs, vectors, strict=True):
+        soft = generic.probabilities(frame, v)
+        out.append(TrainExample(frame, v, NOT_HERE, weight=1.0, group="distil", soft=soft))
+    return out
+
+
+@dataclass
+class PersonalTraining:
+    epochs: int = 12
+    lr: float = 1e-3
+    anchor: float = 1e-4  # L2 pull towards the generic weights
+    batch_size: int = 64
+    max_seconds: float = 45.0  # the issue's budget is 60 s after a teach with N = 400
+    seed: int = 0
+
+
+def train_personal(
+    memory, generic, encoder_id: str, text_encoder, cfg: PersonalTraining | None = None,
+    progress: Progress | None = None, save: bool = True,
+):  # fmt: skip
+    """Fine-tune a copy of the generic grounder on O^K; store it in memory; return it."""
+    from skills.ground import TrainConfig
+
+    cfg = cfg or PersonalTraining()
+    say = progress or (lambda _f, _m: None)
+    t0 = time.monotonic()
+    rng = np.random.default_rng(cfg.seed)
+    data = personal_examples(memory, encoder_id, text_encoder, rng, generic=generic)
+    tuned = generic.copy()
+    if not [e for e in data.examples if e.group == "personal"]:
+        raise ValueError("nothing personal to learn yet: teach an object first")
+    losses = tuned.fit(
+        data.examples,
+        TrainConfig(epochs=cfg.epochs, lr=cfg.lr, anchor=cfg.anchor, batch_size=cfg.batch_size,
+                    seed=cfg.seed, max_seconds=cfg.max_seconds),
+        progress=lambda f, m: say(f, f"learning: {m}"),
+    )  # fmt: skip
+    seconds = time.monotonic() - t0
+    tuned.meta = dict(generic.meta) | {
+        "kind": "personal",
+        "objects": data.objects,
+        "examples": len(data.examples),
+        "counts": data.counts,
+        "seconds": round(seconds, 1),
+    }
+    if save:
+        memory.add_model(
+            "personal", tuned.to_bytes(), encoder_id,
+            trained_on={"objects": data.objects, "counts": data.counts},
+            metrics={"final_loss": losses[-1], "seconds": seconds},
+        )  # fmt: skip
+    log.info("personal grounder trained in %.1f s on %d examples", seconds, len(data.examples))
+    return tuned
