@@ -1,0 +1,262 @@
+"""Object proposals on rendered tables: boxes match the truth, the bare table and the resting
+arm give none, box -> points removes the table, same frame -> same answer, garbage is refused.
+
+The truth (`Scene.segmentation`) is used only to score; `propose` sees the RGB-D frame alone.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.proposals import IOU, VISIBLE_PIXELS, match, visible_boxes
+from skills.proposals import (
+    MIN_HEIGHT,
+    NoTablePlaneError,
+    Plane,
+    ProposalConfig,
+    Proposals,
+    find_table_plane,
+    points_in_box,
+    propose,
+)
+from skills.protocol import Intrinsics, RGBDFrame
+
+HOUSEHOLD = "kim"
+SPARSE_SEEDS = (0, 1)
+CLUTTERED_SEEDS = (0, 1)
+# Per-scene recall bars (IoU > 0.5, targets with >= 150 visible pixels). The benchmark's
+# averages over 200 scenes are ~0.98 (sparse) and ~0.84 (cluttered); these scenes give 1.0 and
+# 0.87 / 0.75; without the touching-object split the cluttered ones fall below 0.1.
+MIN_RECALL_SPARSE = 0.9
+MIN_RECALL_CLUTTERED = 0.6
+ARM_LIFT = 0.02  # [m] non-object pixels this far above the table top (z = 0) are the arm
+
+
+@dataclasses.dataclass
+class Table:
+    frame: RGBDFrame
+    seg: np.ndarray
+    names: list[str]
+    on_table: set[str]
+    positions: dict[str, np.ndarray]  # [m] object origins, world frame
+    reach: dict[str, float]  # [m] half-diagonal of each object's footprint
+
+
+@pytest.fixture(scope="module")
+def tables() -> dict[str, list[Table]]:
+    """Rendered frames (depth noise on, as a D435) of one household: bare, sparse, cluttered."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    pytest.importorskip("mujoco")
+    from world.household import load_household
+    from world.sampler import lay, sample
+    from world.scene import CameraConfig, Scene, SceneConfig
+
+    household = load_household(HOUSEHOLD)
+    out: dict[str, list[Table]] = {"bare": [], "sparse": [], "cluttered": []}
+    cfg = SceneConfig(camera=CameraConfig(depth_noise=True))
+    with Scene(household.instances, cfg) as scene:
+
+        def grab(kind: str, seed: int, names: list[str]) -> Table:
+            frame = scene.render(np.random.default_rng(seed))
+            on = set(scene.on_table()) & set(names)
+            return Table(
+                frame,
+                scene.segmentation(),
+                scene.object_names,
+                on,
+                {n: scene.object_pose(n)[0] for n in on},
+                {n: float(np.hypot(*scene.instances[n].half_extents[:2])) for n in on},
+            )
+
+        scene.reset()
+        out["bare"].append(grab("bare", 0, []))
+        for kind, seeds in (("sparse", SPARSE_SEEDS), ("cluttered", CLUTTERED_SEEDS)):
+            for seed in seeds:
+                arrangement = sample(household.instances, kind, seed)
+                lay(scene, arrangement)
+                out[kind].append(grab(kind, seed, arrangement.names))
+    return out
+
+
+def _recall(table: Table, found: Proposals) -> float:
+    boxes, counts = visible_boxes(table.seg, table.names)
+    targets = {
+        n: b for n, b in boxes.items() if n in table.on_table and counts[n] >= VISIBLE_PIXELS
+    }
+    assert targets, "the scene should have visible objects"
+    return len(match(found.boxes, targets, IOU)) / len(targets)
+
+
+@pytest.mark.parametrize(
+    "kind, bar", [("sparse", MIN_RECALL_SPARSE), ("cluttered", MIN_RECALL_CLUTTERED)]
+)
+def test_proposals_match_the_truth_boxes(
+    tables: dict[str, list[Table]], kind: str, bar: float
+) -> None:
+    for table in tables[kind]:
+        found = propose(table.frame)
+        recall = _recall(table, found)
+        assert recall >= bar, f"{kind}: recall {recall:.2f} < {bar}"
+        # Every proposal is on an object: no box on the bare table or on the arm.
+        for p in found:
+            assert np.mean(table.seg[p.mask] >= 0) > 0.5, f"proposal {p.box} is not on an object"
+
+
+def test_the_bare_table_has_no_proposal(tables: dict[str, list[Table]]) -> None:
+    found = propose(tables["bare"][0].frame)
+    assert len(found) == 0, f"proposals on an empty table: {found.boxes}"
+    # The table top is z = 0 in the world frame; the plane fit finds it to within a few mm.
+    assert found.plane.normal[2] > 0.999
+    assert abs(found.plane.offset) < 0.003
+
+
+def test_the_arm_at_home_is_not_proposed(tables: dict[str, list[Table]]) -> None:
+    table = tables["bare"][0]
+    world = table.frame.points_world()
+    arm_pixels = int(np.count_nonzero(world[:, 2] > ARM_LIFT))
+    assert arm_pixels > 5000, "the arm at home should be in view"
+    assert len(propose(table.frame)) == 0
+    # The guards are what keeps it out: without the robot keep-out and the table-edge test
+    # the resting arm is proposed.
+    unguarded = ProposalConfig(keepout_radius=0.0, max_outside=1.0)
+    assert len(propose(table.frame, unguarded)) > 0
+
+
+def test_points_in_box_are_the_object_above_the_table(tables: dict[str, list[Table]]) -> None:
+    table = tables["sparse"][0]
+    plane = find_table_plane(table.frame)
+    boxes, counts = visible_boxes(table.seg, table.names)
+    checked = 0
+    for name in sorted(table.on_table):
+        if counts.get(name, 0) < VISIBLE_PIXELS:
+            continue
+        pts = points_in_box(table.frame, boxes[name], plane, largest=True)
+        assert pts.shape[1] == 3 and len(pts) > 50, name
+        # The table is removed: only an object's very base (and noise) is this close to it.
+        low = np.mean(plane.height(pts) < MIN_HEIGHT / 2)
+        assert low < 0.03, f"{name}: {low:.1%} of the points lie on the table"
+        near = np.hypot(*(pts[:, :2] - table.positions[name][:2]).T) < table.reach[name] + 0.01
+        assert near.mean() > 0.95, f"{name}: {near.mean():.2f} of the points are on it"
+        checked += 1
+    assert checked >= 3
+    # A box on the bare table holds no object point.
+    bare = tables["bare"][0].frame
+    empty = points_in_box(bare, (300, 150, 360, 200), find_table_plane(bare))
+    assert empty.shape == (0, 3)
+
+
+def test_same_frame_same_proposals(tables: dict[str, list[Table]]) -> None:
+    frame = tables["cluttered"][0].frame
+    a, b = propose(frame), propose(frame)
+    assert a.plane == b.plane
+    assert [(p.box, p.score, p.height) for p in a] == [(p.box, p.score, p.height) for p in b]
+    assert all(np.array_equal(p.points, q.points) for p, q in zip(a, b, strict=True))
+    assert [p.score for p in a] == sorted((p.score for p in a), reverse=True)
+
+
+_PROPOSE_SAVED = """
+import json, sys
+import numpy as np
+from skills.proposals import propose
+from skills.protocol import Intrinsics, RGBDFrame
+z = np.load(sys.argv[1])
+k = Intrinsics(*[float(v) if i > 1 else int(v) for i, v in enumerate(z["k"])])
+found = propose(RGBDFrame(z["rgb"], z["depth"], k, z["pose"]))
+print(json.dumps([list(found.plane.normal), found.plane.offset, found.boxes,
+                  [p.score for p in found]]))
+"""
+
+
+def test_same_frame_same_proposals_in_another_process(
+    tables: dict[str, list[Table]], tmp_path: Path
+) -> None:
+    """open3d's RANSAC runs on several threads: the answer must not depend on their timing."""
+    f = tables["cluttered"][1].frame
+    k = f.intrinsics
+    path = tmp_path / "frame.npz"
+    np.savez(path, rgb=f.rgb, depth=f.depth, pose=f.T_world_camera,
+             k=np.array([k.width, k.height, k.fx, k.fy, k.cx, k.cy]))  # fmt: skip
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", _PROPOSE_SAVED, str(path)],
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=Path(__file__).parents[2],
+        ).stdout
+        for _ in range(2)
+    ]
+    assert json.loads(runs[0]) == json.loads(runs[1])
+
+
+def test_proposal_fields(tables: dict[str, list[Table]]) -> None:
+    for p in propose(tables["sparse"][0].frame):
+        x1, y1, x2, y2 = p.box
+        v, u = np.nonzero(p.mask)
+        assert (x1, y1, x2, y2) == (u.min(), v.min(), u.max() + 1, v.max() + 1)
+        assert len(p.points) == int(p.mask.sum())
+        assert np.allclose(p.centroid, p.points.mean(axis=0))
+        assert MIN_HEIGHT < p.height < 0.4 and 0 < p.score <= 1
+        assert not p.points.flags.writeable and not p.mask.flags.writeable
+
+
+def _frame(depth: np.ndarray, pose: np.ndarray | None = None) -> RGBDFrame:
+    h, w = depth.shape
+    k = Intrinsics(w, h, 500.0, 500.0, w / 2, h / 2)
+    return RGBDFrame(np.zeros((h, w, 3), np.uint8), depth, k, np.eye(4) if pose is None else pose)
+
+
+def test_garbage_input_is_refused_with_a_clear_error(tables: dict[str, list[Table]]) -> None:
+    with pytest.raises(ValueError, match="no valid pixel"):
+        propose(_frame(np.zeros((48, 64), np.float32)))
+    nan = np.full((48, 64), 1.0, np.float32)
+    nan[3, 4] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        propose(_frame(nan))
+    with pytest.raises(ValueError, match="negative"):
+        propose(_frame(np.full((48, 64), -1.0, np.float32)))
+    with pytest.raises(ValueError, match="depth must be"):
+        RGBDFrame(
+            np.zeros((48, 64, 3), np.uint8),
+            np.ones((48, 63), np.float32),
+            Intrinsics(64, 48, 500.0, 500.0, 32, 24),
+            np.eye(4),
+        )
+    frame = _frame(np.ones((48, 64), np.float32))
+    object.__setattr__(frame, "depth", np.ones((48, 63), np.float32))  # bypass the dataclass
+    with pytest.raises(ValueError, match="depth must be"):
+        propose(frame)
+    with pytest.raises(TypeError, match="RGBDFrame"):
+        propose(np.ones((48, 64)))  # type: ignore[arg-type]
+    real = tables["sparse"][0].frame
+    plane = find_table_plane(real)
+    for box in [(10, 10, 10, 40), (700, 10, 800, 40), (1, 2, 3), ("a", 1, 2, 3)]:
+        with pytest.raises(ValueError, match="box"):
+            points_in_box(real, box, plane)  # type: ignore[arg-type]
+
+
+def test_no_table_in_view_says_so() -> None:
+    # A camera looking level at a wall 1 m away: a plane, but a vertical one.
+    look_along_x = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    pose = np.eye(4)
+    pose[:3, :3] = look_along_x
+    pose[:3, 3] = (0.0, 0.0, 1.0)
+    with pytest.raises(NoTablePlaneError, match="no table in view"):
+        propose(_frame(np.full((120, 160), 1.0, np.float32), pose))
+
+
+def test_without_a_pose_the_largest_plane_faces_the_camera() -> None:
+    # A fronto-parallel plane 1.2 m ahead, pose unknown (identity): the plane is z = 1.2 in the
+    # camera frame with its normal towards the camera.
+    plane = find_table_plane(_frame(np.full((120, 160), 1.2, np.float32)))
+    assert isinstance(plane, Plane)
+    assert plane.normal[2] < -0.999
+    assert plane.height(np.zeros(3)) == pytest.approx(1.2, abs=1e-3)
