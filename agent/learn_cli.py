@@ -1,0 +1,139 @@
+"""`pga remember`, `pga teach`, `pga train generic|personal`: learning from the command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from agent.runtime import GENERIC_CHECKPOINT, load_generic, memory_path, robot_connection
+
+
+def _bar(fraction: float, message: str) -> None:
+    width = 30
+    done = round(max(0.0, min(1.0, fraction)) * width)
+    end = "\n" if fraction >= 1.0 else ""
+    print(f"\r[{'#' * done}{'.' * (width - done)}] {fraction:4.0%} {message[:60]:<60}", end=end,
+          file=sys.stderr, flush=True)  # fmt: skip
+
+
+def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> None:
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--memory", help="memory folder (default ~/.local/share/pga or $PGA_MEMORY)")
+        p.add_argument("--connect", default=endpoint, help="robot node endpoint; a sim node is "
+                       "started if none answers there")  # fmt: skip
+        p.add_argument("--robot", default=robot)
+        p.add_argument("--household", default="demo", help="household of the started sim")
+
+    r = sub.add_parser("remember", help="collect the Reminiscence: pictures of the home's tables")
+    common(r)
+    r.add_argument("-n", type=int, default=400, help="number of tables (default 400)")
+    r.add_argument("--seed", type=int, default=0)
+    r.set_defaults(func=_remember)
+
+    t = sub.add_parser("teach", help="learn the object on the show spot as a personal object")
+    common(t)
+    t.add_argument("--name", required=True, help='e.g. "my sleeping pills" or "sleeping pills"')
+    t.add_argument("--owner", default="Alex", help="whose object it is (default Alex)")
+    t.add_argument("--paraphrase", action="append", default=[], help="another way to say it")
+    t.add_argument("--views", type=int, default=10, help="A, views in rotate-and-capture")
+    t.add_argument("--no-train", action="store_true", help="skip propagation and fine-tuning")
+    t.set_defaults(func=_teach)
+
+    tr = sub.add_parser("train", help="train the grounding model")
+    trs = tr.add_subparsers(dest="train_command", required=True, metavar="WHAT")
+    g = trs.add_parser("generic", help="pre-train on the pre-training households (GVCCI-style)")
+    g.add_argument("--out", default=str(GENERIC_CHECKPOINT))
+    g.add_argument("--scenes", type=int, default=150, help="tables per pre-training household")
+    g.add_argument("--epochs", type=int, default=20)
+    g.add_argument("--seed", type=int, default=0)
+    g.set_defaults(func=_train_generic)
+    p = trs.add_parser("personal", help="propagate and fine-tune on the memory's objects")
+    p.add_argument("--memory")
+    p.set_defaults(func=_train_personal)
+
+
+def _open_memory(args: argparse.Namespace):
+    from memory import Memory
+
+    return Memory.open(memory_path(args.memory))
+
+
+def _remember(args: argparse.Namespace) -> int:
+    from agent.learning import remember
+    from skills.encoder import load_encoder
+
+    encoder = load_encoder()
+    with (
+        _open_memory(args) as mem,
+        robot_connection(args.connect, args.robot, args.household) as robot,
+    ):
+        stats = remember(
+            robot, mem, encoder, args.household, n=args.n, seed=args.seed, progress=_bar
+        )
+    print(f"Reminiscence: {stats.tables} new tables ({stats.skipped} already known), "
+          f"{stats.nodes} object nodes, {stats.seconds:.0f} s")  # fmt: skip
+    return 0
+
+
+def _name(text: str) -> str:
+    t = text.strip()
+    return t[3:].strip() if t.lower().startswith("my ") else t
+
+
+def _teach(args: argparse.Namespace) -> int:
+    from agent.learning import run_propagation, teach
+    from agent.personal import train_personal
+    from skills.encoder import load_encoder
+    from skills.text import shared_text_encoder
+
+    encoder = load_encoder()
+    name = _name(args.name)
+    t0 = time.monotonic()
+    with (
+        _open_memory(args) as mem,
+        robot_connection(args.connect, args.robot, args.household) as robot,
+    ):
+        result = teach(robot, mem, encoder, args.owner, name, args.paraphrase, n_views=args.views,
+                       progress=_bar)  # fmt: skip
+        print(f"learned {args.owner}'s {name}: 1 shown image + {result.views} views")
+        if not args.no_train:
+            stats = run_propagation(mem, encoder.encoder_id)
+            found = stats.propagated.get(result.object_id, 0)
+            tables = mem.stats().images.get("reminiscence", 0)
+            print(f"found it in {found} places among my {tables} pictures")
+            mem.advance_teach(result.teach_id, "propagated")
+            train_personal(
+                mem, load_generic(), encoder.encoder_id, shared_text_encoder(), progress=_bar
+            )
+            mem.advance_teach(result.teach_id, "finetuned")
+        mem.advance_teach(result.teach_id, "done")
+    print(f"ready in {time.monotonic() - t0:.0f} s")
+    return 0
+
+
+def _train_generic(args: argparse.Namespace) -> int:
+    from agent.training import train_generic
+
+    stats = train_generic(args.out, scenes_per_household=args.scenes, epochs=args.epochs,
+                          seed=args.seed, progress=_bar)  # fmt: skip
+    for k, v in stats.items():
+        print(f"{k:>16}: {v}")
+    return 0
+
+
+def _train_personal(args: argparse.Namespace) -> int:
+    from agent.learning import run_propagation
+    from agent.personal import train_personal
+    from skills.encoder import load_encoder
+    from skills.text import shared_text_encoder
+
+    encoder = load_encoder()
+    with _open_memory(args) as mem:
+        stats = run_propagation(mem, encoder.encoder_id)
+        print(f"propagation: {sum(stats.propagated.values())} nodes labelled, "
+              f"{stats.iterations} iterations")  # fmt: skip
+        model = train_personal(mem, load_generic(), encoder.encoder_id, shared_text_encoder(),
+                               progress=_bar)  # fmt: skip
+    print(f"personal model trained on {model.meta.get('examples')} examples")
+    return 0
