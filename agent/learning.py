@@ -207,12 +207,13 @@ def teach(
         target = show_spot_proposal(obs, show)
     if target is None:
         raise TeachError("I can't see an object on the show spot — put it there and tell me again")
-    owner_rec = memory.ensure_user(owner)
-    existing = memory.find_object(owner_rec.id, name)
-    obj = existing or memory.add_object(owner_rec.id, name, paraphrases)
-    if existing is not None and paraphrases:
-        memory.set_paraphrases(obj.id, sorted(set(obj.paraphrases) | set(paraphrases)))
-    session = memory.begin_teach(obj.id, new_object=existing is None)
+    with memory.transaction():  # the object and its teach journal exist together or not at all
+        owner_rec = memory.ensure_user(owner)
+        existing = memory.find_object(owner_rec.id, name)
+        obj = existing or memory.add_object(owner_rec.id, name, paraphrases)
+        if existing is not None and paraphrases:
+            memory.set_paraphrases(obj.id, sorted(set(obj.paraphrases) | set(paraphrases)))
+        session = memory.begin_teach(obj.id, new_object=existing is None)
     idx = obs.proposals.index(target)
     labels = [obj.id if i == idx else None for i in range(len(obs.proposals))]
     initial = [i == idx for i in range(len(obs.proposals))]

@@ -1,0 +1,100 @@
+"""`pga bench propagation`: label propagation on a taught home, and at scale.
+
+On the `demo` household with N = 400 Reminiscence tables and every personal object taught
+once (`benchmarks.home`), propagation runs twice: PGA (taught image + rotate-and-capture
+views seed it) and PassivePGA (the taught image only). Sim truth — which object each node's
+box really shows — scores it: accuracy of the propagated labels, coverage of each object's
+appearances, and the invalid-box rate (labels on boxes that are not one object). Then the
+reference-vs-vectorised speed ratio and the vectorised time and memory on synthetic graphs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from benchmarks import results
+from benchmarks.cli import command_line
+
+
+def score_home(home, views: bool, threshold: float | None) -> dict[str, float]:
+    from agent.learning import run_propagation
+    from benchmarks.home import true_labels
+    from memory import Memory
+    from skills.propagate import PropagationConfig, propagation_metrics
+
+    cfg = PropagationConfig(threshold=threshold) if threshold is not None else None
+    with Memory.open(home.memory_dir) as mem:
+        t0 = time.monotonic()
+        stats = run_propagation(mem, home.encoder_id, cfg, views=views, calibrate=threshold is None)
+        seconds = time.monotonic() - t0
+        table = mem.node_table(encoder_id=home.encoder_id)
+        truth, is_object = true_labels(home, table)
+        pred = np.where(table.labels >= 0, table.labels, -1)
+        fixed = table.fixed if views else (table.fixed & (table.sources != "view"))
+        propagated = table.sources == "propagated"
+        m = propagation_metrics(pred, truth, is_object, propagated, fixed)
+    out = {k: float(v) for k, v in m.flat().items()}
+    out["propagated_nodes"] = int(propagated.sum())
+    out["threshold"] = float(stats.threshold)
+    out["seconds"] = round(seconds, 2)
+    return out
+
+
+def main(argv: Sequence[str]) -> int:
+    parser = argparse.ArgumentParser(prog="pga bench propagation", description=__doc__)
+    parser.add_argument("--household", default="demo")
+    parser.add_argument("-n", type=int, default=400, help="Reminiscence tables")
+    parser.add_argument("--threshold", type=float, default=None,
+                        help="fixed propagation threshold (default: calibrated per home)")  # fmt: skip
+    parser.add_argument("--scale", default="5000,100000,1000000", help="synthetic graph sizes")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+
+    from benchmarks.home import build_home
+    from benchmarks.propagation_scale import scale_benchmark
+
+    home = build_home(args.household, n=args.n, seed=args.seed)
+    pga = score_home(home, views=True, threshold=args.threshold)
+    passive = score_home(home, views=False, threshold=args.threshold)
+    sizes = tuple(int(s) for s in args.scale.split(",") if s)
+    scale = scale_benchmark(sizes=sizes, seed=args.seed) if sizes else {}
+    metrics: dict[str, float] = {}
+    for name, m in (("pga", pga), ("passive", passive)):
+        for k, v in m.items():
+            metrics[f"{name}_{k}"] = round(v, 4) if isinstance(v, float) else v
+    for k, v in scale.items():
+        if isinstance(v, int | float):
+            metrics[f"scale_{k}"] = round(float(v), 4)
+    targets = {
+        "pga_accuracy": results.Target(">=", 0.90),
+        "pga_invalid_rate": results.Target("<=", 0.005),
+    }
+    big = [
+        k for k in metrics if k.startswith("scale_") and "1000000" in k and k.endswith("seconds")
+    ]
+    if big:
+        targets[big[0]] = results.Target("<=", 10.0)
+    mem_key = [k for k in metrics if k.startswith("scale_") and "1000000" in k and "peak_mb" in k]
+    if mem_key:
+        targets[mem_key[0]] = results.Target("<=", 4096.0)
+    notes = (
+        f"Household `{args.household}`, N = {args.n} Reminiscence tables, every personal object "
+        "taught once with A = 10 views. PGA seeds propagation with the taught image and the "
+        "views, PassivePGA with the taught image only (views out of the graph). Accuracy = "
+        "propagated labels that name the object the box really shows; invalid = propagated "
+        "labels on boxes that are not one object (background, merged, part), as a fraction of "
+        "propagated labels. The paper reports 79.4 % accuracy and 0.07 % invalid for PGA, 64.5 % "
+        "and 83.7 % for PassivePGA. Scale: synthetic embeddings, "
+        "see `benchmarks/propagation_scale.py` (dimension per size is in the JSON)."
+    )
+    res = results.BenchResult("propagation", args.seed, metrics, targets, notes,
+                              details={"pga": pga, "passive": passive, "scale": scale})  # fmt: skip
+    path = results.write(res, command_line("propagation", argv))
+    for k, v in metrics.items():
+        print(f"{k:>40}: {v}")
+    print(f"wrote {path}")
+    return 0

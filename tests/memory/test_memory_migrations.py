@@ -1,0 +1,119 @@
+"""The migration mechanism, run v1 → v2 with a throwaway v2, and newer databases refused."""
+
+from __future__ import annotations
+
+import shutil
+import sqlite3
+from pathlib import Path
+
+import pytest
+
+from memory import Memory, MemoryStoreError, MemoryVersionError, Migration
+from memory.paths import BACKUP_DIR, DB_NAME
+from memory.schema import MIGRATIONS, check_migrations
+
+FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "memory_v1"
+
+
+def _colour_from_name(conn: sqlite3.Connection) -> None:
+    conn.execute("UPDATE objects SET colour = 'brown' WHERE name_key = 'wallet'")
+
+
+V2 = Migration(
+    2,
+    "objects get a colour (throwaway test migration)",
+    (
+        "ALTER TABLE objects ADD COLUMN colour TEXT",
+        "CREATE INDEX objects_colour ON objects(colour)",
+    ),
+    apply=_colour_from_name,
+)
+
+
+@pytest.fixture
+def v1(tmp_path: Path) -> Path:
+    dest = tmp_path / "memory"
+    shutil.copytree(FIXTURE, dest)
+    return dest
+
+
+def _version(db: Path) -> int:
+    conn = sqlite3.connect(db)
+    try:
+        return int(conn.execute("PRAGMA user_version").fetchone()[0])
+    finally:
+        conn.close()
+
+
+def test_the_fixture_migrates_to_v2_and_keeps_its_data(v1: Path) -> None:
+    with Memory.open(v1, migrations=(*MIGRATIONS, V2)) as mem:
+        assert mem.schema_version == 2
+        colours = dict(mem._conn.execute("SELECT name, colour FROM objects").fetchall())
+        assert colours == {"wallet": "brown", "sleeping pills": None}
+        assert [o.name for o in mem.list_objects()] == ["wallet", "sleeping pills"]
+        assert len(mem.node_table()) == 8
+        assert mem.check() == []
+    backups = list((v1 / BACKUP_DIR).glob("memory-v1-*.sqlite3"))
+    assert len(backups) == 1 and _version(backups[0]) == 1
+    # Reopening with v2 code does not migrate again; v1 code now refuses the v2 database.
+    with Memory.open(v1, migrations=(*MIGRATIONS, V2)) as mem:
+        assert mem.schema_version == 2
+    with pytest.raises(MemoryVersionError):
+        Memory.open(v1)
+
+
+def test_a_failing_migration_changes_nothing(v1: Path) -> None:
+    def boom(conn: sqlite3.Connection) -> None:
+        raise RuntimeError("half way")
+
+    broken = Migration(2, "fails after its DDL", ("ALTER TABLE objects ADD COLUMN x",), apply=boom)
+    with pytest.raises(MemoryStoreError, match="unchanged at version 1"):
+        Memory.open(v1, migrations=(*MIGRATIONS, broken))
+    assert _version(v1 / DB_NAME) == 1
+    with Memory.open(v1) as mem:
+        columns = [r[1] for r in mem._conn.execute("PRAGMA table_info(objects)")]
+        assert "x" not in columns
+        assert mem.check() == []
+
+
+def test_a_table_rebuild_migration_runs_with_foreign_keys_off(v1: Path) -> None:
+    rebuild = Migration(
+        2,
+        "rebuild users with a new column (SQLite's twelve-step procedure)",
+        (
+            "CREATE TABLE users_new (id INTEGER PRIMARY KEY, name TEXT NOT NULL,"
+            " name_key TEXT NOT NULL UNIQUE, created REAL NOT NULL, locale TEXT)",
+            "INSERT INTO users_new(id, name, name_key, created)"
+            " SELECT id, name, name_key, created FROM users",
+            "DROP TABLE users",
+            "ALTER TABLE users_new RENAME TO users",
+        ),
+        foreign_keys_off=True,
+    )
+    with Memory.open(v1, migrations=(*MIGRATIONS, rebuild)) as mem:
+        assert [u.name for u in mem.list_users()] == ["Anna"]
+        assert mem._conn.execute("PRAGMA foreign_keys").fetchone()[0] == 1
+        assert mem.check() == []
+
+
+def test_migrations_must_be_numbered_in_order() -> None:
+    assert check_migrations(MIGRATIONS) == 1
+    with pytest.raises(ValueError, match="numbered"):
+        check_migrations((*MIGRATIONS, Migration(3, "gap", ("SELECT 1",))))
+    with pytest.raises(ValueError, match="does nothing"):
+        Migration(2, "empty")
+
+
+def test_a_newer_database_is_refused_and_left_byte_for_byte(tmp_path: Path, digest) -> None:
+    root = tmp_path / "future"
+    with Memory.open(root) as mem:
+        mem.ensure_user("Anna")
+    conn = sqlite3.connect(root / DB_NAME)
+    conn.execute("PRAGMA user_version = 7")
+    conn.close()
+    before = digest(root / DB_NAME)
+    with pytest.raises(MemoryVersionError, match="version 7") as err:
+        Memory.open(root)
+    assert "upgrade pga" in str(err.value)
+    assert digest(root / DB_NAME) == before
+    assert not (root / BACKUP_DIR).exists()
