@@ -264,14 +264,21 @@ class PropagationStats:
     propagated: dict[int, int]  # object id -> nodes labelled by propagation
     iterations: int
     seconds: float
+    threshold: float = float("nan")
 
 
-def run_propagation(memory, encoder_id: str, config=None, views: bool = True) -> PropagationStats:
+def run_propagation(
+    memory, encoder_id: str, config=None, views: bool = True, calibrate: bool = True
+) -> PropagationStats:
     """Propagate the taught / view / corrected labels over every node (Sec. III-C).
 
-    `views=False` is PassivePGA: only the taught images seed the propagation.
+    `views=False` is PassivePGA: only the taught images seed the propagation. Without a
+    `config`, the threshold is calibrated on this memory's own similarity scores
+    (`suggest_threshold`: no labels needed) when `calibrate` is set.
     """
-    from skills.propagate import propagate
+    from dataclasses import replace
+
+    from skills.propagate import PropagationConfig, propagate, suggest_threshold
 
     t0 = time.monotonic()
     table = memory.node_table(encoder_id=encoder_id)
@@ -293,7 +300,12 @@ def run_propagation(memory, encoder_id: str, config=None, views: bool = True) ->
     if not views:
         active &= table.sources != "view"
     emb = np.asarray(table.embeddings(), dtype=np.float32)[active]
-    result = propagate(emb, labels[active], fixed[active], table.is_initial[active], config)
+    args = (emb, labels[active], fixed[active], table.is_initial[active])
+    if config is None:
+        config = PropagationConfig()
+        if calibrate:
+            config = replace(config, threshold=float(suggest_threshold(*args)))
+    result = propagate(*args, config)
     ids = table.ids[active]
     free = ~fixed[active]
     new = result.labels[free]
@@ -305,5 +317,6 @@ def run_propagation(memory, encoder_id: str, config=None, views: bool = True) ->
     )
     counts = {oid: int((new == k).sum()) for oid, k in index.items()}
     return PropagationStats(
-        len(object_ids), len(table), counts, int(result.iterations), time.monotonic() - t0
-    )
+        len(object_ids), len(table), counts, int(result.iterations), time.monotonic() - t0,
+        float(config.threshold),
+    )  # fmt: skip

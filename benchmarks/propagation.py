@@ -48,8 +48,10 @@ def main(argv: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog="pga bench propagation", description=__doc__)
     parser.add_argument("--household", default="demo")
     parser.add_argument("-n", type=int, default=400, help="Reminiscence tables")
-    parser.add_argument("--threshold", type=float, default=None,
-                        help="fixed propagation threshold (default: calibrated per home)")  # fmt: skip
+    parser.add_argument(
+        "--threshold", type=float, default=None,
+        help="fixed propagation threshold (default: calibrated per home)",
+    )  # fmt: skip
     parser.add_argument("--scale", default="5000,100000,1000000", help="synthetic graph sizes")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)

@@ -88,6 +88,7 @@ STOP_PHRASES: tuple[str, ...] = (
 STOP_WORDS_ANYWHERE: frozenset[str] = frozenset({"stop", "halt", "freeze", "abort"})
 CANCEL_PHRASES: tuple[str, ...] = (
     "cancel", "cancel that", "cancel it", "cancel this", "cancel the request", "never mind",
+    "never mind that", "never mind it",
     "forget it", "forget about it", "scratch that", "not now", "leave it", "don't bother",
     "no need", "skip it", "skip that", "forget that request", "i changed my mind",
     "changed my mind", "don't worry about it", "don't worry", "undo", "cancel please",

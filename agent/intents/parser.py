@@ -15,7 +15,14 @@ from agent.intents.normalise import normalise
 from agent.intents.owners import People, mentions_speaker, split_owner
 from agent.intents.rules import match_rules
 from agent.intents.semantic import semantic_draft
-from agent.intents.types import Intent, IntentKind, KnownObject, Question, TextEncoder
+from agent.intents.types import (
+    Intent,
+    IntentKind,
+    KnownObject,
+    ObjectMatch,
+    Question,
+    TextEncoder,
+)
 
 log = logging.getLogger(__name__)
 
@@ -28,6 +35,7 @@ _MATCHED = {
     IntentKind.RENAME,
     IntentKind.CORRECT,
 }
+_AND = re.compile(r" (?:and|&|plus|as well as) ")
 _TRAILING = re.compile(
     r"(?: (?:please|now|again|for me|to me|here|there|right now|too|as well|real quick|ok|okay))+$"
 )
@@ -93,6 +101,24 @@ def parse(
     return _finish(draft, cleaned.text, ctx, lazy)
 
 
+def _resolve(
+    phrase: str, owner: str | None, kind: IntentKind, ctx: Context, lazy: _LazyEncoder
+) -> Resolution:
+    """`resolve` the phrase; "my wallet and my keys" gives both as candidates, matching none."""
+    strict = kind is IntentKind.TEACH
+    whole = resolve(phrase, owner, ctx.people.speaker, ctx.known, lazy, ctx.config, strict=strict)
+    parts = [p for p in _AND.split(phrase) if p.strip()]
+    if len(parts) < 2 or (whole.match is not None and whole.match.score == 1.0):
+        return whole
+    found: list[ObjectMatch] = []
+    for part in parts:
+        p_owner, rest = split_owner(part, ctx.people)
+        r = resolve(rest, p_owner or owner, ctx.people.speaker, ctx.known, lazy, ctx.config)
+        if r.match is not None:
+            found.append(r.match)
+    return Resolution(candidates=tuple(found))
+
+
 def _finish(draft: Draft, text: str, ctx: Context, lazy: _LazyEncoder) -> Intent:
     people = ctx.people
     owner, phrase = draft.owner, None
@@ -113,15 +139,7 @@ def _finish(draft: Draft, text: str, ctx: Context, lazy: _LazyEncoder) -> Intent
         owner = people.speaker
     resolution = Resolution()
     if phrase and kind in _MATCHED:
-        resolution = resolve(
-            phrase,
-            owner,
-            people.speaker,
-            ctx.known,
-            lazy,
-            ctx.config,
-            strict=kind is IntentKind.TEACH,
-        )
+        resolution = _resolve(phrase, owner, kind, ctx, lazy)
     return Intent(
         kind=kind,
         text=text,

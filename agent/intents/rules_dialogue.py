@@ -111,9 +111,8 @@ _CORRECT_WHOLE = compile_all(
     rf"^not {DET}(?: one)?$",
     r"^(?:that's|that is|this is|it's|it is) not (?:it|right|the one|correct|the right one)$",
     r"^(?:the )?other one$|^the other$|^(?:try|look) again$",
-    r"^(?:you got|you picked|you took|you grabbed|that's|that is) (?:the )?wrong"
-    r" (?:one|object|thing|item)$",
-    r"^(?:that's|that is|this is|it's|it is) (?:the )?wrong (?:one|object|thing|item)$",
+    r"^(?:you got|you picked|you took|you grabbed|you brought|that's|that is|this is|it's"
+    r"|it is) (?:the |a )?wrong(?: [a-z]+)?$",
     r"^the [a-z ]*one(?: on the [a-z]+)?$",
 )
 _NEGATIVE = re.compile(

@@ -187,7 +187,7 @@ def rule_teach(s: str, ctx: Context) -> Draft | None:
     if owner is None and (
         not words
         or all(w in lexicon.NOT_NAMES for w in words)
-        or words[0] in ("not", "where", "what", "how", "why", "when", "who")
+        or words[0] in ("not", "wrong", "where", "what", "how", "why", "when", "who")
         or re.fullmatch(r"(?:the |a )?[a-z ]*\bones?$", phrase)
     ):
         return None
