@@ -104,7 +104,10 @@ def parse(
 def _resolve(
     phrase: str, owner: str | None, kind: IntentKind, ctx: Context, lazy: _LazyEncoder
 ) -> Resolution:
-    """`resolve` the phrase; "my wallet and my keys" gives both as candidates, matching none."""
+    """`resolve` the phrase; "my wallet and my keys" gives both as candidates, matching none.
+
+    ("my wallet and be quick" names one object: the whole phrase decides.)
+    """
     strict = kind is IntentKind.TEACH
     whole = resolve(phrase, owner, ctx.people.speaker, ctx.known, lazy, ctx.config, strict=strict)
     parts = [p for p in _AND.split(phrase) if p.strip()]
@@ -116,7 +119,7 @@ def _resolve(
         r = resolve(rest, p_owner or owner, ctx.people.speaker, ctx.known, lazy, ctx.config)
         if r.match is not None:
             found.append(r.match)
-    return Resolution(candidates=tuple(found))
+    return Resolution(candidates=tuple(found)) if len(found) >= 2 else whole
 
 
 def _finish(draft: Draft, text: str, ctx: Context, lazy: _LazyEncoder) -> Intent:

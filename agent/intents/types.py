@@ -113,7 +113,8 @@ class Intent:
       "Anna"); None when it names nobody ("get the wallet").
     * `match`: the known object of `owner` (or, without an owner, preferably the speaker's)
       that `object_phrase` refers to; None when nothing matches or several match equally well,
-      in which case `candidates` holds the close alternatives (best first).
+      in which case `candidates` holds the close alternatives (best first); a phrase naming
+      several objects ("my wallet and my keys") lists each one found there, matching none.
     * `other_owner_match`: set when `owner` has no such object but someone else has one
       ("my vitamins" said by Alex while only Sam has vitamins).
     """
