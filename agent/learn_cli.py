@@ -36,6 +36,8 @@ def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> N
     t.add_argument("--name", required=True, help='e.g. "my sleeping pills" or "sleeping pills"')
     t.add_argument("--owner", default="Alex", help="whose object it is (default Alex)")
     t.add_argument("--paraphrase", action="append", default=[], help="another way to say it")
+    t.add_argument("--show", metavar="INSTANCE", help="sim only: put this object on the show "
+                   "spot first (e.g. pill_bottle_03)")  # fmt: skip
     t.add_argument("--views", type=int, default=10, help="A, views in rotate-and-capture")
     t.add_argument("--no-train", action="store_true", help="skip propagation and fine-tuning")
     t.set_defaults(func=_teach)
@@ -94,6 +96,8 @@ def _teach(args: argparse.Namespace) -> int:
         _open_memory(args) as mem,
         robot_connection(args.connect, args.robot, args.household) as robot,
     ):
+        if args.show:
+            robot.sim_place(args.show, spot="show")
         result = teach(robot, mem, encoder, args.owner, name, args.paraphrase, n_views=args.views,
                        progress=_bar)  # fmt: skip
         print(f"learned {args.owner}'s {name}: 1 shown image + {result.views} views")
