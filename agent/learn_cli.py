@@ -13,15 +13,22 @@ def _bar(fraction: float, message: str) -> None:
     width = 30
     done = round(max(0.0, min(1.0, fraction)) * width)
     end = "\n" if fraction >= 1.0 else ""
-    print(f"\r[{'#' * done}{'.' * (width - done)}] {fraction:4.0%} {message[:60]:<60}", end=end,
-          file=sys.stderr, flush=True)  # fmt: skip
+    print(
+        f"\r[{'#' * done}{'.' * (width - done)}] {fraction:4.0%} {message[:60]:<60}",
+        end=end,
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> None:
     def common(p: argparse.ArgumentParser) -> None:
         p.add_argument("--memory", help="memory folder (default ~/.local/share/pga or $PGA_MEMORY)")
-        p.add_argument("--connect", default=endpoint, help="robot node endpoint; a sim node is "
-                       "started if none answers there")  # fmt: skip
+        p.add_argument(
+            "--connect",
+            default=endpoint,
+            help="robot node endpoint; a sim node is started if none answers there",
+        )
         p.add_argument("--robot", default=robot)
         p.add_argument("--household", default="demo", help="household of the started sim")
 
@@ -36,8 +43,11 @@ def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> N
     t.add_argument("--name", required=True, help='e.g. "my sleeping pills" or "sleeping pills"')
     t.add_argument("--owner", default="Alex", help="whose object it is (default Alex)")
     t.add_argument("--paraphrase", action="append", default=[], help="another way to say it")
-    t.add_argument("--show", metavar="INSTANCE", help="sim only: put this object on the show "
-                   "spot first (e.g. pill_bottle_03)")  # fmt: skip
+    t.add_argument(
+        "--show",
+        metavar="INSTANCE",
+        help="sim only: put this object on the show spot first (e.g. pill_bottle_03)",
+    )
     t.add_argument("--views", type=int, default=10, help="A, views in rotate-and-capture")
     t.add_argument("--no-train", action="store_true", help="skip propagation and fine-tuning")
     t.set_defaults(func=_teach)
@@ -73,8 +83,10 @@ def _remember(args: argparse.Namespace) -> int:
         stats = remember(
             robot, mem, encoder, args.household, n=args.n, seed=args.seed, progress=_bar
         )
-    print(f"Reminiscence: {stats.tables} new tables ({stats.skipped} already known), "
-          f"{stats.nodes} object nodes, {stats.seconds:.0f} s")  # fmt: skip
+    print(
+        f"Reminiscence: {stats.tables} new tables ({stats.skipped} already known), "
+        f"{stats.nodes} object nodes, {stats.seconds:.0f} s"
+    )
     return 0
 
 
@@ -98,8 +110,16 @@ def _teach(args: argparse.Namespace) -> int:
     ):
         if args.show:
             robot.sim_place(args.show, spot="show")
-        result = teach(robot, mem, encoder, args.owner, name, args.paraphrase, n_views=args.views,
-                       progress=_bar)  # fmt: skip
+        result = teach(
+            robot,
+            mem,
+            encoder,
+            args.owner,
+            name,
+            args.paraphrase,
+            n_views=args.views,
+            progress=_bar,
+        )
         print(f"learned {args.owner}'s {name}: 1 shown image + {result.views} views")
         if not args.no_train:
             stats = run_propagation(mem, encoder.encoder_id)
@@ -119,8 +139,13 @@ def _teach(args: argparse.Namespace) -> int:
 def _train_generic(args: argparse.Namespace) -> int:
     from agent.training import train_generic
 
-    stats = train_generic(args.out, scenes_per_household=args.scenes, epochs=args.epochs,
-                          seed=args.seed, progress=_bar)  # fmt: skip
+    stats = train_generic(
+        args.out,
+        scenes_per_household=args.scenes,
+        epochs=args.epochs,
+        seed=args.seed,
+        progress=_bar,
+    )
     for k, v in stats.items():
         print(f"{k:>16}: {v}")
     return 0
@@ -135,9 +160,12 @@ def _train_personal(args: argparse.Namespace) -> int:
     encoder = load_encoder()
     with _open_memory(args) as mem:
         stats = run_propagation(mem, encoder.encoder_id)
-        print(f"propagation: {sum(stats.propagated.values())} nodes labelled, "
-              f"{stats.iterations} iterations")  # fmt: skip
-        model = train_personal(mem, load_generic(), encoder.encoder_id, shared_text_encoder(),
-                               progress=_bar)  # fmt: skip
+        print(
+            f"propagation: {sum(stats.propagated.values())} nodes labelled, "
+            f"{stats.iterations} iterations"
+        )
+        model = train_personal(
+            mem, load_generic(), encoder.encoder_id, shared_text_encoder(), progress=_bar
+        )
     print(f"personal model trained on {model.meta.get('examples')} examples")
     return 0

@@ -218,9 +218,16 @@ def teach(
     labels = [obj.id if i == idx else None for i in range(len(obs.proposals))]
     initial = [i == idx for i in range(len(obs.proposals))]
     _, nodes = store_observation(
-        memory, obs, "taught", encoder.encoder_id, labels=labels, source="taught",
-        is_initial=initial, object_id=obj.id, teach_id=session.id,
-    )  # fmt: skip
+        memory,
+        obs,
+        "taught",
+        encoder.encoder_id,
+        labels=labels,
+        source="taught",
+        is_initial=initial,
+        object_id=obj.id,
+        teach_id=session.id,
+    )
     say(0.05, "looking at it from every side")
     grasper = Grasper(robot)
     view_nodes: list[int] = []
@@ -232,15 +239,25 @@ def teach(
         geo = np.zeros((1, obs.features.geometry.shape[1]), dtype=np.float32)  # type: ignore[attr-defined]
         vobs = Observation(view.frame, [_ViewProposal(view.box)], FrameInput(vis, geo))
         _, ids = store_observation(
-            memory, vobs, "view", encoder.encoder_id, labels=[obj.id], source="view",
-            object_id=obj.id, teach_id=session.id,
-        )  # fmt: skip
+            memory,
+            vobs,
+            "view",
+            encoder.encoder_id,
+            labels=[obj.id],
+            source="view",
+            object_id=obj.id,
+            teach_id=session.id,
+        )
         view_nodes.extend(ids)
 
     rotate_and_capture(
-        grasper, target.points, n_views=n_views, on_view=store_view, should_stop=should_stop,
+        grasper,
+        target.points,
+        n_views=n_views,
+        on_view=store_view,
+        should_stop=should_stop,
         progress=lambda f, m: say(0.05 + 0.9 * f, m),
-    )  # fmt: skip
+    )
     memory.advance_teach(session.id, "captured")
     return TeachResult(obj.id, session.id, len(view_nodes), nodes[idx], view_nodes)
 
@@ -317,6 +334,10 @@ def run_propagation(
     )
     counts = {oid: int((new == k).sum()) for oid, k in index.items()}
     return PropagationStats(
-        len(object_ids), len(table), counts, int(result.iterations), time.monotonic() - t0,
+        len(object_ids),
+        len(table),
+        counts,
+        int(result.iterations),
+        time.monotonic() - t0,
         float(config.threshold),
-    )  # fmt: skip
+    )

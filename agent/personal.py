@@ -28,9 +28,25 @@ ABSENT_PER_OBJECT = 20
 DISTIL_TABLES = 60  # home tables the generic answers are distilled on
 DISTIL_PER_TABLE = 3
 SOURCE_WEIGHT = {"taught": 3.0, "view": 1.5, "corrected": 3.0, "propagated": 1.0}
-GENERIC_NOUNS = ("bottle", "pill bottle", "mug", "cup", "wallet", "phone", "remote",
-                 "glasses case", "book", "ball", "toothbrush", "tube", "keys", "box", "can",
-                 "sponge", "jar")  # fmt: skip
+GENERIC_NOUNS = (
+    "bottle",
+    "pill bottle",
+    "mug",
+    "cup",
+    "wallet",
+    "phone",
+    "remote",
+    "glasses case",
+    "book",
+    "ball",
+    "toothbrush",
+    "tube",
+    "keys",
+    "box",
+    "can",
+    "sponge",
+    "jar",
+)
 GENERIC_COLOURS = ("white", "black", "red", "blue", "green", "yellow", "brown", "grey", "orange")
 GENERIC_PLACES = ("on the left", "on the right", "in front", "at the back")
 
@@ -82,14 +98,17 @@ def personal_examples(
     frames = _frames_by_image(memory, table, emb)
     users = {u.id: u.name for u in memory.list_users()}
     objects = {o.id: o for o in memory.list_objects()}
-    texts = {oid: indicator_texts(users.get(o.owner, "my"), o.name, o.paraphrases)
-             for oid, o in objects.items()}  # fmt: skip
+    texts = {
+        oid: indicator_texts(users.get(o.owner, "my"), o.name, o.paraphrases)
+        for oid, o in objects.items()
+    }
     pending: list[tuple[FrameInput, str, int, float]] = []
     counts = dict.fromkeys(PERSONAL_SOURCES, 0)
     labelled = [
-        r for r in range(len(table))
+        r
+        for r in range(len(table))
         if table.labels[r] in objects and table.sources[r] in PERSONAL_SOURCES
-    ]  # fmt: skip
+    ]
     label_of = table.labels
     for r in labelled:
         oid = int(label_of[r])
@@ -121,8 +140,9 @@ def personal_examples(
         for img in rng.permutation(len(without))[:ABSENT_PER_OBJECT]:
             frame = frames[without[int(img)]][1]
             options = texts[oid]
-            pending.append((frame, options[int(rng.integers(len(options)))], NOT_HERE,
-                            ABSENT_WEIGHT))  # fmt: skip
+            pending.append(
+                (frame, options[int(rng.integers(len(options)))], NOT_HERE, ABSENT_WEIGHT)
+            )
     vectors = text_encoder.embed([p[1] for p in pending]) if pending else np.zeros((0, 384))
     examples = [
         TrainExample(f, vectors[k], target, weight=w, group="personal")
@@ -175,9 +195,14 @@ class PersonalTraining:
 
 
 def train_personal(
-    memory, generic, encoder_id: str, text_encoder, cfg: PersonalTraining | None = None,
-    progress: Progress | None = None, save: bool = True,
-):  # fmt: skip
+    memory,
+    generic,
+    encoder_id: str,
+    text_encoder,
+    cfg: PersonalTraining | None = None,
+    progress: Progress | None = None,
+    save: bool = True,
+):
     """Fine-tune a copy of the generic grounder on O^K; store it in memory; return it."""
     from skills.ground import TrainConfig
 
@@ -191,10 +216,16 @@ def train_personal(
         raise ValueError("nothing personal to learn yet: teach an object first")
     losses = tuned.fit(
         data.examples,
-        TrainConfig(epochs=cfg.epochs, lr=cfg.lr, anchor=cfg.anchor, batch_size=cfg.batch_size,
-                    seed=cfg.seed, max_seconds=cfg.max_seconds),
+        TrainConfig(
+            epochs=cfg.epochs,
+            lr=cfg.lr,
+            anchor=cfg.anchor,
+            batch_size=cfg.batch_size,
+            seed=cfg.seed,
+            max_seconds=cfg.max_seconds,
+        ),
         progress=lambda f, m: say(f, f"learning: {m}"),
-    )  # fmt: skip
+    )
     seconds = time.monotonic() - t0
     tuned.meta = dict(generic.meta) | {
         "kind": "personal",
@@ -205,9 +236,11 @@ def train_personal(
     }
     if save:
         memory.add_model(
-            "personal", tuned.to_bytes(), encoder_id,
+            "personal",
+            tuned.to_bytes(),
+            encoder_id,
             trained_on={"objects": data.objects, "counts": data.counts},
             metrics={"final_loss": losses[-1], "seconds": seconds},
-        )  # fmt: skip
+        )
     log.info("personal grounder trained in %.1f s on %d examples", seconds, len(data.examples))
     return tuned

@@ -28,9 +28,12 @@ def memory_path(arg: str | None = None) -> Path | None:
 
 @contextmanager
 def robot_connection(
-    connect: str | None, robot: str = "sim", household: str = "demo", fast: bool = True,
+    connect: str | None,
+    robot: str = "sim",
+    household: str = "demo",
+    fast: bool = True,
     start: bool = True,
-) -> Iterator:  # fmt: skip
+) -> Iterator:
     """A RobotClient to the node at `connect`; if none answers there and `start` is set, a
     sim node is started for the duration (in its own process, as always)."""
     from agent.simproc import start_sim

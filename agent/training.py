@@ -108,10 +108,14 @@ def generic_examples(
     for lf in frames:
         idx = [i for i, t in enumerate(lf.truth_index) if t >= 0]
         objs = [
-            SceneObject(lf.truth[lf.truth_index[i]]["noun"], lf.truth[lf.truth_index[i]]["colour"],
-                        float(lf.centroids[i][0]), float(lf.centroids[i][1]))
+            SceneObject(
+                lf.truth[lf.truth_index[i]]["noun"],
+                lf.truth[lf.truth_index[i]]["colour"],
+                float(lf.centroids[i][0]),
+                float(lf.centroids[i][1]),
+            )
             for i in idx
-        ]  # fmt: skip
+        ]
         absent = []
         if absent_pool:
             for k in rng.permutation(len(absent_pool))[:ABSENT_PER_SCENE]:
@@ -159,9 +163,13 @@ def train_generic(
         ):
             robot.wait_until_ready()
             for lf in sim_frames(
-                robot, house, scenes_per_household, seed * 10_000 + h * 1000, encoder,
+                robot,
+                house,
+                scenes_per_household,
+                seed * 10_000 + h * 1000,
+                encoder,
                 progress=lambda f, m, h=h: say(0.6 * (h + f) / len(PRETRAIN_HOUSEHOLDS), m),
-            ):  # fmt: skip
+            ):
                 frames.append(lf)
     collect_s = time.monotonic() - t0
     pool = sorted({(t["colour"], t["noun"]) for lf in frames for t in lf.truth})
@@ -174,9 +182,10 @@ def train_generic(
     grounder = Grounder(grounder_config(encoder))
     t1 = time.monotonic()
     losses = grounder.fit(
-        train, TrainConfig(epochs=epochs, seed=seed),
+        train,
+        TrainConfig(epochs=epochs, seed=seed),
         progress=lambda f, m: say(0.6 + 0.35 * f, f"training: {m}"),
-    )  # fmt: skip
+    )
     train_s = time.monotonic() - t1
     threshold = grounder.calibrate(val)
     acc = accuracy(grounder, val)

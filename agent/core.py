@@ -1,0 +1,271 @@
+"""The agent's body and memory: one object that owns the robot connection, the memory graph,
+the models and the event stream, and offers the operations the dialogue composes.
+
+The dialogue manager (`agent.dialogue`) decides *what* to do; this module knows *how*: look
+at the table, ground a name, pick and hand over, teach, re-learn. Heavy models load on first
+use; `warm_up()` loads them ahead of the first turn.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agent.events import EventBus, ImageShown, MemoryChanged, Motion, Progress
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class AgentConfig:
+    household: str = "demo"  # the sim household (what `sim/*` calls lay out)
+    views: int = 10  # A, rotate-and-capture views per taught object
+    finetune_epochs: int = 12
+    finetune_seconds: float = 45.0  # the 60 s teach-to-ready budget minus capture time
+    ambiguity_margin: float = 0.2  # best and runner-up closer than this in probability: ask
+    min_confidence: float = 0.35  # below this the object is "not here"
+    grasp_retries: int = 1
+    hand_over: bool = True  # fetch ends on the handover tray (else the object is put back)
+    seed: int = 0
+    extra: dict = field(default_factory=dict)
+
+
+class Agent:
+    """Everything the dialogue needs. Thread-safe where it matters: `stop()` from any thread."""
+
+    def __init__(
+        self,
+        robot,
+        memory,
+        config: AgentConfig | None = None,
+        bus: EventBus | None = None,
+        generic=None,
+    ) -> None:
+        self.robot = robot
+        self.memory = memory
+        self.config = config or AgentConfig()
+        self.bus = bus or EventBus()
+        self._generic = generic
+        self._personal = None
+        self._personal_model_id: int | None = None
+        self._encoder = None
+        self._text = None
+        self._grasper = None
+        self._stop = threading.Event()
+        self.turn = 0
+
+    # -- resources ---------------------------------------------------------------------------
+    @property
+    def encoder(self):
+        if self._encoder is None:
+            from skills.encoder import load_encoder
+
+            self._encoder = load_encoder()
+        return self._encoder
+
+    @property
+    def text(self):
+        if self._text is None:
+            from skills.text import shared_text_encoder
+
+            self._text = shared_text_encoder()
+        return self._text
+
+    @property
+    def generic(self):
+        if self._generic is None:
+            from agent.runtime import load_generic
+
+            self._generic = load_generic()
+        return self._generic
+
+    @property
+    def grasper(self):
+        if self._grasper is None:
+            from skills.grasp import Grasper
+
+            self._grasper = Grasper(self.robot)
+        return self._grasper
+
+    def grounder(self):
+        """The newest personal grounder in memory (or the generic one)."""
+        record = self.memory.latest_model("personal")
+        if record is None:
+            return self.generic
+        if record.id != self._personal_model_id:
+            from skills.ground import Grounder
+
+            self._personal = Grounder.from_bytes(self.memory.model_bytes(record.id))
+            self._personal_model_id = record.id
+        return self._personal
+
+    def warm_up(self) -> None:
+        """Load the models now rather than on the first turn."""
+        _ = self.encoder, self.text.embed(["hello"]), self.generic, self.grounder()
+
+    # -- stop --------------------------------------------------------------------------------
+    def stop(self) -> None:
+        """Stop the arm now and make long work give up at its next step."""
+        self._stop.set()
+        try:
+            self.robot.stop()
+        except Exception as exc:  # noqa: BLE001 - a dead robot cannot move either
+            log.warning("stop: %s", exc)
+        self.bus.publish(Motion("stopped", "stop requested", turn=self.turn))
+
+    def clear_stop(self) -> None:
+        self._stop.clear()
+
+    @property
+    def stopping(self) -> bool:
+        return self._stop.is_set()
+
+    # -- perception --------------------------------------------------------------------------
+    def observe(self):
+        from agent.learning import observe
+
+        return observe(self.robot, self.encoder)
+
+    def show_image(self, obs, boxes: list[tuple[int, str]], caption: str = "") -> None:
+        """Publish the frame with the given proposals boxed and labelled."""
+        from agent.learning import encode_png
+
+        drawn = tuple((tuple(int(v) for v in obs.proposals[i].box), label) for i, label in boxes)
+        self.bus.publish(ImageShown(encode_png(obs.frame.rgb), drawn, caption, turn=self.turn))
+
+    def known_objects(self):
+        from agent.intents import KnownObject
+
+        users = {u.id: u.name for u in self.memory.list_users()}
+        return [
+            KnownObject(o.id, users.get(o.owner, "?"), o.name, tuple(o.paraphrases))
+            for o in self.memory.list_objects()
+        ]
+
+    def owners(self) -> list[str]:
+        return [u.name for u in self.memory.list_users()]
+
+    def indicator(self, object_id: int) -> str:
+        """The text the grounder was trained with for this object."""
+        o = self.memory.get_object(object_id)
+        return f"{self.memory.get_user(o.owner).name}'s {o.name}"
+
+    def ground_object(self, obs, object_id: int):
+        return self.grounder().ground(obs.features, self.text.embed_one(self.indicator(object_id)))
+
+    def ground_text(self, obs, text: str, personal: bool = False):
+        model = self.grounder() if personal else self.generic
+        return model.ground(obs.features, self.text.embed_one(text))
+
+    def describe(self, obs, i: int, others: list[int]) -> str:
+        """A few words that tell proposal i from `others`: its colour, or where it stands."""
+        from agent.phrases import describe_proposal
+
+        return describe_proposal(obs, i, others)
+
+    # -- acting ------------------------------------------------------------------------------
+    def fetch(
+        self, obs, index: int, name: str, progress: Callable[[float, str], None] | None = None
+    ):
+        """Pick proposal `index` and hand it over (or put it back). Returns the PickResult."""
+        from agent.events import GraspResult
+
+        self.bus.publish(Motion("moving", f"fetching {name}", turn=self.turn))
+        prop = obs.proposals[index]
+        try:
+            result = self.grasper.pick(
+                prop.points,
+                scene=obs.frame,
+                retries=self.config.grasp_retries,
+                progress=lambda m: progress and progress(0.3, m),
+            )
+        except Exception as exc:
+            self.bus.publish(GraspResult(False, name, str(exc), turn=self.turn))
+            raise
+        self.bus.publish(GraspResult(True, name, attempts=result.attempts, turn=self.turn))
+        if progress:
+            progress(0.7, "bringing it over")
+        if self.config.hand_over:
+            self.grasper.hand_over(result)
+        else:
+            self.grasper.put_down(result)
+            self.grasper.go_home()
+        self.bus.publish(Motion("idle", "", turn=self.turn))
+        return result
+
+    def teach(self, owner: str, name: str, target_box=None, progress=None):
+        from agent.learning import teach
+
+        self.bus.publish(Motion("moving", f"looking at your {name}", turn=self.turn))
+        result = teach(
+            self.robot,
+            self.memory,
+            self.encoder,
+            owner,
+            name,
+            target_box=target_box,
+            n_views=self.config.views,
+            progress=progress,
+            should_stop=lambda: self.stopping,
+        )
+        self.bus.publish(Motion("idle", "", turn=self.turn))
+        self.bus.publish(MemoryChanged("taught", result.object_id, owner, name, turn=self.turn))
+        return result
+
+    def relearn(self, progress=None) -> dict[int, int]:
+        """Propagate over the memory and fine-tune the personal grounder. Returns, per object,
+        how many nodes propagation found."""
+        from agent.learning import run_propagation
+        from agent.personal import PersonalTraining, train_personal
+
+        say = progress or (lambda _f, _m: None)
+        say(0.0, "finding it in my pictures")
+        stats = run_propagation(self.memory, self.encoder.encoder_id)
+        self.bus.publish(
+            Progress("propagation", 1.0, f"{sum(stats.propagated.values())} found", turn=self.turn)
+        )
+        if not self.memory.list_objects():
+            return {}
+        cfg = PersonalTraining(
+            epochs=self.config.finetune_epochs,
+            max_seconds=self.config.finetune_seconds,
+            seed=self.config.seed,
+        )
+        train_personal(
+            self.memory,
+            self.generic,
+            self.encoder.encoder_id,
+            self.text,
+            cfg,
+            progress=lambda f, m: say(f, m),
+        )
+        self.bus.publish(MemoryChanged("model", turn=self.turn))
+        return stats.propagated
+
+    def reminiscence_size(self) -> int:
+        return int(self.memory.stats().images.get("reminiscence", 0))
+
+    def store_fetch_image(self, obs) -> list[int]:
+        """Keep a frame the person talked about: its proposals become (unlabelled) nodes."""
+        from agent.learning import store_observation
+
+        _, ids = store_observation(self.memory, obs, "fetch", self.encoder.encoder_id)
+        return ids
+
+
+def png_of(rgb: np.ndarray) -> bytes:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(rgb).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def now() -> float:
+    return time.time()
