@@ -1,0 +1,501 @@
+"""The dialogue manager: utterance -> intent -> plan of skill calls -> replies and events.
+
+An explicit state machine:
+
+* ``idle``: waiting for a request.
+* ``busy``: the robot is working on a request; only "stop" (and questions about the state)
+  are taken, anything else is asked to wait.
+* ``confirming``: a yes/no question is open ("Forget your wallet?").
+* ``clarifying``: the agent asked which of two objects was meant.
+
+`handle(text, speaker)` runs one turn and returns its replies (also published as events);
+it may block while the arm moves, so UIs call it from a worker thread. `stop()` may be
+called from any thread at any time and halts the arm at once.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import StrEnum
+
+from agent.core import Agent
+from agent.events import Progress, Reply, Status
+from agent.phrases import HELP, owner_phrase, place_words
+
+log = logging.getLogger(__name__)
+
+
+class State(StrEnum):
+    IDLE = "idle"
+    BUSY = "busy"
+    CONFIRMING = "confirming"
+    CLARIFYING = "clarifying"
+
+
+@dataclass
+class Pending:
+    """An open question: what to do with the answer."""
+
+    on_yes: Callable[[], list[str]] | None = None
+    on_no: Callable[[], list[str]] | None = None
+    choices: dict[str, Callable[[], list[str]]] | None = None  # clarifying: words -> action
+    choose: Callable[[str], list[str] | None] | None = None  # clarifying by free answer
+
+
+@dataclass
+class LastAnswer:
+    """What the last grounding answered, for "no, that's the other one"."""
+
+    obs: object
+    object_id: int
+    chosen: int
+    runner_up: int
+    action: str  # "fetch" | "inspect"
+
+
+class DialogueManager:
+    def __init__(self, agent: Agent, speaker: str = "Alex") -> None:
+        self.agent = agent
+        self.speaker = speaker
+        self.state = State.IDLE
+        self.pending: Pending | None = None
+        self.last: LastAnswer | None = None
+        self._lock = threading.Lock()
+        self.last_intent = None
+        self.last_grounded: str | None = None  # instance-free name of what was grounded
+
+    # -- the turn ----------------------------------------------------------------------------
+    def handle(self, text: str, speaker: str | None = None) -> list[Reply]:
+        from agent.intents import parse
+
+        if speaker:
+            self.speaker = speaker
+        agent = self.agent
+        try:
+            intent = parse(
+                text, self.speaker, agent.known_objects(), agent.owners(), encoder=agent.text
+            )
+        except Exception as exc:  # a parser bug must not kill the turn
+            log.exception("could not parse %r", text[:80])
+            intent = None
+            failure = f"Sorry, I couldn't understand that ({exc.__class__.__name__})."
+        if intent is not None and intent.kind in ("stop", "cancel") and self.state == State.BUSY:
+            agent.stop()
+            return self._say(["Stopping."])
+        if not self._lock.acquire(blocking=False):
+            return self._say(["I'm still busy with the last request — say *stop* to interrupt."])
+        try:
+            agent.turn += 1
+            self.last_intent = intent
+            if intent is None:
+                return self._say([failure])
+            return self._say(self._dispatch(intent))
+        finally:
+            self._lock.release()
+            self._status()
+
+    def stop(self) -> None:
+        """Halt the arm now (any thread)."""
+        self.agent.stop()
+
+    def _say(self, lines: list[str]) -> list[Reply]:
+        asks = self.pending is not None
+        replies = [
+            Reply(t, asks=asks and k == len(lines) - 1, turn=self.agent.turn)
+            for k, t in enumerate(lines)
+            if t
+        ]
+        for r in replies:
+            self.agent.bus.publish(r)
+        return replies
+
+    def _status(self) -> None:
+        self.agent.bus.publish(
+            Status(
+                str(self.state),
+                speaker=self.speaker,
+                turn=self.agent.turn,
+                reminiscence=self.agent.reminiscence_size(),
+            )
+        )
+
+    def _busy(self, task: str):
+        agent, state = self.agent, self
+
+        class _Busy:
+            def __enter__(self):
+                state.state = State.BUSY
+                agent.clear_stop()
+                state._status()
+
+            def __exit__(self, *exc):
+                state.state = State.IDLE if state.pending is None else state.state
+                return False
+
+        del task
+        return _Busy()
+
+    def _progress(self, task: str) -> Callable[[float, str], None]:
+        def report(fraction: float, message: str) -> None:
+            self.agent.bus.publish(Progress(task, fraction, message, turn=self.agent.turn))
+
+        return report
+
+    # -- dispatch ----------------------------------------------------------------------------
+    def _dispatch(self, intent) -> list[str]:
+        kind = str(intent.kind)
+        if self.pending is not None and kind in ("yes", "no"):
+            pending, self.pending = self.pending, None
+            self.state = State.IDLE
+            action = pending.on_yes if kind == "yes" else pending.on_no
+            return action() if action else ["OK."]
+        if (
+            self.pending is not None
+            and self.pending.choose is not None
+            and kind not in ("stop", "cancel", "help", "identify")
+        ):
+            pending = self.pending
+            answer = pending.choose(intent.text)
+            if answer is not None:
+                self.pending = None
+                self.state = State.IDLE
+                return answer
+        if self.pending is not None and kind in ("cancel", "stop", "no"):
+            self.pending = None
+            self.state = State.IDLE
+            return ["OK, never mind."]
+        handler = getattr(self, f"_on_{kind}", None)
+        if handler is None:
+            return ["Sorry, I didn't get that. Say *help* to see what I understand."]
+        return handler(intent)
+
+    # -- simple intents ----------------------------------------------------------------------
+    def _on_invalid(self, intent) -> list[str]:
+        reason = intent.reason or "it was empty"
+        return [f"I couldn't read that ({reason}). Please say it again, in a few words."]
+
+    def _on_unknown(self, intent) -> list[str]:
+        return ["Sorry, I didn't understand. Say *help* to see what I can do."]
+
+    def _on_help(self, intent) -> list[str]:
+        return [HELP]
+
+    def _on_yes(self, intent) -> list[str]:
+        return ["Yes to what? I haven't asked anything."]
+
+    def _on_no(self, intent) -> list[str]:
+        return ["OK."]
+
+    def _on_stop(self, intent) -> list[str]:
+        self.agent.stop()
+        self.pending = None
+        return ["Stopped."]
+
+    def _on_cancel(self, intent) -> list[str]:
+        self.pending = None
+        return ["OK, cancelled."]
+
+    def _on_identify(self, intent) -> list[str]:
+        self.speaker = intent.speaker or self.speaker
+        return [f"Hello {self.speaker}! I'll take *my* to mean yours from now on."]
+
+    def _on_list(self, intent) -> list[str]:
+        objs = self.agent.known_objects()
+        if not objs:
+            return ["I don't know any personal things yet — show me one and tell me what it is."]
+        mine = [o for o in objs if o.owner.lower() == self.speaker.lower()]
+        others = [o for o in objs if o.owner.lower() != self.speaker.lower()]
+        lines = []
+        if mine:
+            lines.append("Yours: " + ", ".join(o.name for o in mine) + ".")
+        if others:
+            lines.append("Others': " + ", ".join(f"{o.owner}'s {o.name}" for o in others) + ".")
+        return lines
+
+    # -- resolving the object ----------------------------------------------------------------
+    def _resolve(self, intent) -> tuple[int | None, list[str]]:
+        """The memory object the person means, or the replies that say why there is none."""
+        if intent.match is not None:
+            return intent.match.object_id, []
+        phrase = intent.object_phrase or "that"
+        whose = owner_phrase(intent.owner or self.speaker, self.speaker)
+        if intent.other_owner_match is not None:
+            m = intent.other_owner_match
+            return None, [
+                f"I only know {owner_phrase(m.owner, self.speaker)} {m.name}, not "
+                f"{whose} {phrase}. Show me yours and tell me what it is?"
+            ]
+        if len(intent.candidates) > 1:
+            names = " or ".join(
+                f"{owner_phrase(c.owner, self.speaker)} {c.name}" for c in intent.candidates[:3]
+            )
+            return None, [f"Do you mean {names}?"]
+        return None, [
+            f"I don't know {whose} {phrase} yet — could you show it to me? "
+            "Put it on the show spot and say *this is my …*."
+        ]
+
+    def _ground(self, obs, object_id: int):
+        """(best index or None, runner-up, grounding) with the agent's confidence rules."""
+        g = self.agent.ground_object(obs, object_id)
+        cfg = self.agent.config
+        if g.best < 0 or g.confidence < cfg.min_confidence:
+            return None, None, g
+        return g.best, g.runner_up, g
+
+    def _ambiguous(self, g) -> bool:
+        return g.runner_up >= 0 and g.margin < self.agent.config.ambiguity_margin
+
+    # -- inspect -----------------------------------------------------------------------------
+    def _on_inspect(self, intent) -> list[str]:
+        question = str(intent.question)
+        if question == "what_is_this":
+            return self._what_is_this()
+        if question == "which_is_mine":
+            return self._which_is_mine()
+        object_id, why = self._resolve(intent)
+        if object_id is None:
+            return why
+        obj = self.agent.memory.get_object(object_id)
+        owner = self.agent.memory.get_user(obj.owner).name
+        whose = owner_phrase(owner, self.speaker)
+        if question == "what_do_you_know":
+            return [self._knowledge(obj, whose)]
+        obs = self.agent.observe()
+        best, runner, _g = self._ground(obs, object_id)
+        if best is None:
+            self.agent.show_image(obs, [], f"no {obj.name} here")
+            return [f"I can't see {whose} {obj.name} on the table."]
+        self.agent.show_image(obs, [(best, f"{whose} {obj.name}")], f"{whose} {obj.name}")
+        self.last = LastAnswer(
+            obs, object_id, best, runner if runner is not None else -1, "inspect"
+        )
+        self.last_grounded = obj.name
+        c = obs.proposals[best].centroid
+        where = place_words(c[0], c[1])
+        if question == "see":
+            return [f"Yes — {whose} {obj.name} is {where} (boxed in the picture)."]
+        return [f"{whose.capitalize()} {obj.name} is {where} of the table — I've boxed it."]
+
+    def _knowledge(self, obj, whose: str) -> str:
+        stats = {s.object_id: s for s in self.agent.memory.stats().per_object}.get(obj.id)
+        if stats is None:
+            return f"I know {whose} {obj.name}, but I have no pictures of it."
+        found = stats.nodes.get("propagated", 0)
+        tables = self.agent.reminiscence_size()
+        also = f" You also call it {', '.join(obj.paraphrases)}." if obj.paraphrases else ""
+        return (
+            f"{whose.capitalize()} {obj.name}: you showed it to me once, I looked at it from "
+            f"{stats.view_images} sides, and I've found it in {found} places among my "
+            f"{tables} pictures.{also}"
+        )
+
+    def _what_is_this(self) -> list[str]:
+        from agent.learning import show_spot_proposal
+
+        obs = self.agent.observe()
+        spot = self.agent.robot.description().get("show_spot", (0.33, 0.0))
+        prop = show_spot_proposal(obs, spot)
+        if prop is None:
+            return ["I don't see anything on the show spot — put the thing there and ask again."]
+        i = obs.proposals.index(prop)
+        best_id, best_p = None, 0.0
+        for o in self.agent.known_objects():
+            g = self.agent.ground_object(obs, o.id)
+            p = float(g.probs[i])
+            if p > best_p:
+                best_id, best_p = o, p
+        if best_id is None or best_p < self.agent.config.min_confidence:
+            self.agent.show_image(obs, [(i, "?")], "unknown")
+            return ["I don't know this one yet — tell me what it is: *this is my …*."]
+        self.agent.show_image(obs, [(i, best_id.name)], best_id.name)
+        return [f"That's {owner_phrase(best_id.owner, self.speaker)} {best_id.name}."]
+
+    def _which_is_mine(self) -> list[str]:
+        mine = [o for o in self.agent.known_objects() if o.owner.lower() == self.speaker.lower()]
+        if not mine:
+            return ["You haven't shown me anything of yours yet."]
+        obs = self.agent.observe()
+        found, boxes = [], []
+        for o in mine:
+            best, _, _ = self._ground(obs, o.id)
+            if best is not None:
+                c = obs.proposals[best].centroid
+                found.append(f"your {o.name} ({place_words(c[0], c[1])})")
+                boxes.append((best, o.name))
+        self.agent.show_image(obs, boxes, "yours")
+        if not found:
+            return ["None of the things on the table is yours, as far as I can tell."]
+        return ["I see " + ", ".join(found) + "."]
+
+    # -- fetch -------------------------------------------------------------------------------
+    def _on_fetch(self, intent) -> list[str]:
+        object_id, why = self._resolve(intent)
+        if object_id is None:
+            return why
+        obj = self.agent.memory.get_object(object_id)
+        whose = owner_phrase(self.agent.memory.get_user(obj.owner).name, self.speaker)
+        obs = self.agent.observe()
+        best, runner, g = self._ground(obs, object_id)
+        if best is None:
+            self.agent.show_image(obs, [], f"no {obj.name} here")
+            return [f"I can't see {whose} {obj.name} on the table."]
+        if self._ambiguous(g):
+            return self._clarify(obs, object_id, best, runner, whose, obj.name)
+        return self._do_fetch(obs, object_id, best, runner, whose, obj.name)
+
+    def _clarify(self, obs, object_id, best, runner, whose, name) -> list[str]:
+        a = self.agent.describe(obs, best, [runner])
+        b = self.agent.describe(obs, runner, [best])
+        self.agent.show_image(obs, [(best, "1"), (runner, "2")], "which one?")
+        self.state = State.CLARIFYING
+
+        def choose(answer: str) -> list[str] | None:
+            t = answer.lower()
+            for desc, idx, other in ((a, best, runner), (b, runner, best)):
+                key = desc.replace("the ", "").replace(" one", "").strip()
+                if key and key in t:
+                    return self._do_fetch(obs, object_id, idx, other, whose, name)
+            if "first" in t or t.strip() in ("1", "one"):
+                return self._do_fetch(obs, object_id, best, runner, whose, name)
+            if "second" in t or "other" in t or t.strip() in ("2", "two"):
+                return self._do_fetch(obs, object_id, runner, best, whose, name)
+            return None
+
+        self.pending = Pending(choose=choose)
+        return [f"I see two that could be {whose} {name} — {a} or {b}?"]
+
+    def _do_fetch(self, obs, object_id, index, runner, whose, name) -> list[str]:
+        from skills.grasp import GraspError
+        from skills.kinematics import UnreachableError
+        from skills.robot import MotionStopped, RobotError
+
+        self.agent.show_image(obs, [(index, f"{whose} {name}")], f"fetching {whose} {name}")
+        self.last = LastAnswer(obs, object_id, index, runner if runner is not None else -1, "fetch")
+        self.last_grounded = name
+        with self._busy("fetch"):
+            try:
+                self.agent.fetch(obs, index, name, progress=self._progress("fetch"))
+            except MotionStopped as exc:
+                if "stopped by request" in str(exc) or self.agent.stopping:
+                    return ["Stopped."]
+                return [f"I had to stop: {exc}. The arm is holding still."]
+            except GraspError as exc:
+                return [f"I couldn't pick up {whose} {name}: {exc}."]
+            except UnreachableError as exc:
+                return [f"I can't reach {whose} {name}: {exc}."]
+            except RobotError as exc:
+                return [f"The robot isn't responding ({exc})."]
+        where = "on the tray for you" if self.agent.config.hand_over else "back in its place"
+        return [f"Here's {whose} {name} — I put it {where}."]
+
+    # -- teach -------------------------------------------------------------------------------
+    def _on_teach(self, intent) -> list[str]:
+        from agent.learning import TeachError
+        from skills.grasp import GraspError
+        from skills.robot import MotionStopped, RobotError
+
+        owner = intent.owner or self.speaker
+        name = (intent.object_phrase or "").strip()
+        if not name:
+            return ["What should I call it? Say *this is my …*."]
+        agent = self.agent
+        target_box = None
+        general = intent.general_indicator or "the object in front"
+        if general != "the object in front":
+            obs = agent.observe()
+            g = agent.ground_text(obs, general)
+            if g.best < 0:
+                return [f"I can't find {general} on the table. Could you put it on the show spot?"]
+            target_box = obs.proposals[g.best].box
+            agent.show_image(obs, [(g.best, name)], general)
+        whose = owner_phrase(owner, self.speaker)
+        with self._busy("teach"):
+            try:
+                result = agent.teach(owner, name, target_box, progress=self._progress("capture"))
+                tables = agent.reminiscence_size()
+                found = agent.relearn(progress=self._progress("finetune")).get(result.object_id, 0)
+                agent.memory.advance_teach(result.teach_id, "done")
+            except TeachError as exc:
+                return [str(exc)]
+            except MotionStopped:
+                return ["Stopped. I didn't finish learning it — show it to me again when ready."]
+            except (GraspError, RobotError) as exc:
+                return [f"I couldn't look at it closely: {exc}. Try putting it down again."]
+        tail = ""
+        if tables < 400:
+            tail = (
+                f" I've looked at {tables} pictures so far — I'll keep learning it as I see more."
+            )
+        return [f"Got it — I found {whose} {name} in {found} of my {tables} pictures.{tail}"]
+
+    # -- memory edits ------------------------------------------------------------------------
+    def _on_forget(self, intent) -> list[str]:
+        object_id, why = self._resolve(intent)
+        if object_id is None:
+            return why
+        mem = self.agent.memory
+        obj = mem.get_object(object_id)
+        whose = owner_phrase(mem.get_user(obj.owner).name, self.speaker)
+        self.state = State.CONFIRMING
+
+        def yes() -> list[str]:
+            from agent.events import MemoryChanged
+
+            mem.forget_object(object_id)
+            self.agent.bus.publish(
+                MemoryChanged("forgot", object_id, name=obj.name, turn=self.agent.turn)
+            )
+            if mem.list_objects():
+                with self._busy("finetune"):
+                    self.agent.relearn(progress=self._progress("finetune"))
+            return [f"Done — I've forgotten {whose} {obj.name}."]
+
+        self.pending = Pending(on_yes=yes, on_no=lambda: [f"OK, I'll keep {whose} {obj.name}."])
+        return [f"Forget {whose} {obj.name} and everything I learned about it?"]
+
+    def _on_rename(self, intent) -> list[str]:
+        object_id, why = self._resolve(intent)
+        if object_id is None:
+            return why
+        new = (intent.new_name or "").strip()
+        if not new:
+            return ["What should I call it instead?"]
+        mem = self.agent.memory
+        old = mem.get_object(object_id)
+        mem.rename_object(object_id, new)
+        from agent.events import MemoryChanged
+
+        self.agent.bus.publish(MemoryChanged("renamed", object_id, name=new, turn=self.agent.turn))
+        with self._busy("finetune"):
+            self.agent.relearn(progress=self._progress("finetune"))
+        return [f"OK — your {old.name} is now called {new}."]
+
+    def _on_correct(self, intent) -> list[str]:
+        last = self.last
+        if last is None:
+            return ["Correct what? Ask me for something first."]
+        mem = self.agent.memory
+        obj = mem.get_object(last.object_id)
+        whose = owner_phrase(mem.get_user(obj.owner).name, self.speaker)
+        obs = last.obs
+        right = None
+        if intent.general_indicator:
+            g = self.agent.ground_text(obs, intent.general_indicator)
+            right = g.best if g.best >= 0 and g.best != last.chosen else None
+        if right is None and last.runner_up >= 0:
+            right = last.runner_up
+        ids = self.agent.store_fetch_image(obs)
+        mem.set_labels([ids[last.chosen]], [None], "corrected")
+        msg = f"Sorry! I'll remember that wasn't {whose} {obj.name}."
+        if right is not None:
+            mem.set_labels([ids[right]], [last.object_id], "corrected")
+            self.agent.show_image(obs, [(right, f"{whose} {obj.name}")], "corrected")
+            msg = f"Sorry! So this is {whose} {obj.name} — I'll remember."
+        with self._busy("finetune"):
+            self.agent.relearn(progress=self._progress("finetune"))
+        self.last = None
+        return [msg]
