@@ -206,7 +206,7 @@ def train_generic(
     tmp.write_bytes(grounder.to_bytes())
     tmp.replace(path)
     say(1.0, f"generic grounder saved ({acc:.0%} on held-out tables)")
-    return {
+    stats = {
         "scenes": len(frames),
         "train_examples": len(train),
         "val_examples": len(val),
@@ -216,7 +216,13 @@ def train_generic(
         "collect_seconds": collect_s,
         "train_seconds": train_s,
         "encoder_id": encoder.encoder_id,
+        "command": f"pga train generic --scenes {scenes_per_household} --epochs {epochs} "
+        f"--seed {seed}",
     }
+    import json
+
+    path.with_suffix(".json").write_text(json.dumps(stats, indent=2) + "\n")
+    return stats
 
 
 def accuracy(grounder, examples: Sequence) -> float:
