@@ -63,7 +63,7 @@ def indicator_texts(owner: str, name: str, paraphrases: Sequence[str] = ()) -> l
     return list(dict.fromkeys(out))
 
 
-def _frames_by_image(memory, table, emb: np.ndarray):
+def frames_by_image(memory, table, emb: np.ndarray):
     """Per image id: (node row indices in order, FrameInput)."""
     from skills.ground import GEOMETRY_DIM, FrameInput
 
@@ -90,12 +90,32 @@ class PersonalData:
 def personal_examples(
     memory, encoder_id: str, text_encoder, rng: np.random.Generator, generic=None
 ) -> PersonalData:
-    """Eq. 3 examples from O^K (and distillation examples when `generic` is given)."""
-    from skills.ground import NOT_HERE, FrameInput, TrainExample
-
+    """Eq. 3 examples from O^K as the memory has it (and distillation examples when `generic`
+    is given)."""
     table = memory.node_table(encoder_id=encoder_id)
     emb = np.asarray(table.embeddings(), dtype=np.float32)
-    frames = _frames_by_image(memory, table, emb)
+    return examples_from_labels(
+        memory, table, emb, table.labels, table.sources, text_encoder, rng, generic
+    )
+
+
+def examples_from_labels(
+    memory,
+    table,
+    emb: np.ndarray,
+    labels: np.ndarray,
+    sources: np.ndarray,
+    text_encoder,
+    rng: np.random.Generator,
+    generic=None,
+    frames: dict | None = None,
+) -> PersonalData:
+    """Eq. 3 examples from any labelling of the memory's nodes (`labels`: object id or -1 per
+    node, `sources`: its label source) — the benchmark's rows (Direct, PassivePGA, PGA,
+    Supervised) differ only in these two arrays."""
+    from skills.ground import NOT_HERE, FrameInput, TrainExample
+
+    frames = frames if frames is not None else frames_by_image(memory, table, emb)
     users = {u.id: u.name for u in memory.list_users()}
     objects = {o.id: o for o in memory.list_objects()}
     texts = {
@@ -105,19 +125,16 @@ def personal_examples(
     pending: list[tuple[FrameInput, str, int, float]] = []
     counts = dict.fromkeys(PERSONAL_SOURCES, 0)
     labelled = [
-        r
-        for r in range(len(table))
-        if table.labels[r] in objects and table.sources[r] in PERSONAL_SOURCES
+        r for r in range(len(table)) if labels[r] in objects and sources[r] in PERSONAL_SOURCES
     ]
-    label_of = table.labels
     for r in labelled:
-        oid = int(label_of[r])
-        src = str(table.sources[r])
+        oid = int(labels[r])
+        src = str(sources[r])
         idx, frame = frames[int(table.image_ids[r])]
         options = texts[oid]
         text = options[int(rng.integers(len(options)))]
         if len(idx) == 1:  # a view: the held object alone; add look-alike wrong answers
-            others = np.flatnonzero(label_of != oid)
+            others = np.flatnonzero(labels != oid)
             if len(others) == 0:
                 continue
             sims = emb[others] @ emb[r]
@@ -135,7 +152,7 @@ def personal_examples(
     # "Not here": home tables where none of the object's nodes is.
     tables = [img for img in frames if len(frames[img][0]) > 1]
     for oid in objects:
-        has = {int(table.image_ids[r]) for r in np.flatnonzero(label_of == oid)}
+        has = {int(table.image_ids[r]) for r in np.flatnonzero(labels == oid)}
         without = [img for img in tables if img not in has]
         for img in rng.permutation(len(without))[:ABSENT_PER_OBJECT]:
             frame = frames[without[int(img)]][1]
@@ -202,6 +219,7 @@ def train_personal(
     cfg: PersonalTraining | None = None,
     progress: Progress | None = None,
     save: bool = True,
+    data: PersonalData | None = None,
 ):
     """Fine-tune a copy of the generic grounder on O^K; store it in memory; return it."""
     from skills.ground import TrainConfig
@@ -210,7 +228,8 @@ def train_personal(
     say = progress or (lambda _f, _m: None)
     t0 = time.monotonic()
     rng = np.random.default_rng(cfg.seed)
-    data = personal_examples(memory, encoder_id, text_encoder, rng, generic=generic)
+    if data is None:
+        data = personal_examples(memory, encoder_id, text_encoder, rng, generic=generic)
     tuned = generic.copy()
     if not [e for e in data.examples if e.group == "personal"]:
         raise ValueError("nothing personal to learn yet: teach an object first")
