@@ -12,6 +12,8 @@ BENCHMARKS = {
     "proposals": "benchmarks.proposals",
     "grasp": "benchmarks.grasp",
     "capture": "benchmarks.capture",
+    "propagation": "benchmarks.propagation",
+    "graspmine": "benchmarks.graspmine",
 }
 
 
