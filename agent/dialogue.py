@@ -65,7 +65,8 @@ class DialogueManager:
         self.last: LastAnswer | None = None
         self._lock = threading.Lock()
         self.last_intent = None
-        self.last_grounded: str | None = None  # instance-free name of what was grounded
+        self.last_grounded: str | None = None  # name of the object last grounded
+        self.notices: list[str] = []  # said before the next reply (e.g. after a crash)
 
     # -- the turn ----------------------------------------------------------------------------
     def handle(self, text: str, speaker: str | None = None) -> list[Reply]:
@@ -102,6 +103,7 @@ class DialogueManager:
         self.agent.stop()
 
     def _say(self, lines: list[str]) -> list[Reply]:
+        lines, self.notices = [*self.notices, *lines], []
         asks = self.pending is not None
         replies = [
             Reply(t, asks=asks and k == len(lines) - 1, turn=self.agent.turn)
