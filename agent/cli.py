@@ -104,10 +104,11 @@ def build_parser() -> argparse.ArgumentParser:
     snap.add_argument("--noise", action="store_true", help="D435-like depth noise")
     snap.set_defaults(func=_sim_snapshot)
 
-    from agent import learn_cli, robot_cli
+    from agent import learn_cli, robot_cli, talk_cli
 
     robot_cli.add_parser(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
     learn_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
+    talk_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
 
     bench = sub.add_parser("bench", help="run a benchmark; results go to benchmarks/results/")
     bench.add_argument("name", help="benchmark name (render, …)")
@@ -123,7 +124,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.DEBUG if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
-    if args.command in ("robot", "remember", "teach", "train"):
+    if args.command in ("robot", "remember", "teach", "train", "say", "script", "chat", "serve"):
         _offscreen_gl()
     handler: Handler = args.func
     from skills.errors import PgaError  # light: no heavy imports

@@ -1,0 +1,227 @@
+"""Dialogue scripts: YAML conversations run against an embedded agent in the sim.
+
+    household: demo
+    seed: 0
+    speaker: Alex
+    reminiscence: 40            # tables in the memory the script starts from (cached)
+    config: {views: 4, finetune_epochs: 4}
+    turns:
+      - arrange: heterogeneous  # or {kind: homogeneous, seed: 3, include: [pill_bottle_03]}
+      - show: pill_bottle_03    # put an object on the show spot
+      - say: this is my sleeping pills
+        expect: {reply: "Got it", intent: teach}
+      - say: bring me the pills I take at night
+        expect: {intent: fetch, grounded: sleeping pills, held: pill_bottle_03}
+      - restart: true           # restart the agent and the sim node; the memory stays
+
+`expect` keys: `reply` (regex searched in the joined replies, case-insensitive), `no_reply`
+(regex that must NOT match), `intent` (kind), `grounded` (name of the object the answer was
+about), `held` (instance on the handover tray or in the gripper; `none` for nothing),
+`speaker`. `pga script` prints each turn and exits non-zero at the first unmet expectation.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from skills.errors import PgaError
+
+CACHE = Path(tempfile.gettempdir()) / "pga-script-memories"
+TURN_KEYS = {"say", "show", "arrange", "restart", "expect", "speaker", "remove"}
+EXPECT_KEYS = {"reply", "no_reply", "intent", "grounded", "held", "speaker"}
+TRAY_RADIUS = 0.09  # [m] an object this close to the handover tray was handed over
+
+
+class ScriptError(PgaError):
+    """A script file that cannot be run as written."""
+
+
+@dataclass
+class TurnResult:
+    index: int
+    action: str
+    text: str = ""
+    replies: list[str] = field(default_factory=list)
+    intent: str = ""
+    grounded: str = ""
+    held: str = ""
+    seconds: float = 0.0
+    failures: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return self.__dict__.copy()
+
+
+def load_script(path: str | Path) -> dict:
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ScriptError(f"cannot read script {path}: {exc}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("turns"), list):
+        raise ScriptError(f"{path}: a script is a mapping with a list of `turns`")
+    for i, turn in enumerate(data["turns"]):
+        if not isinstance(turn, dict) or not set(turn) <= TURN_KEYS:
+            raise ScriptError(f"{path}: turn {i + 1} must use only {sorted(TURN_KEYS)}")
+        if set(turn.get("expect") or {}) - EXPECT_KEYS:
+            raise ScriptError(f"{path}: turn {i + 1}: expect keys are {sorted(EXPECT_KEYS)}")
+    return data
+
+
+def cached_memory(household: str, n: int, seed: int, dest: Path) -> Path:
+    """A memory holding just the Reminiscence of `n` tables, copied from a cache."""
+    from agent.learning import remember
+    from agent.simproc import start_sim
+    from memory import Memory
+    from skills.encoder import load_encoder
+    from skills.robot import RobotClient
+
+    encoder = load_encoder()
+    tag = hashlib.sha1(encoder.encoder_id.encode()).hexdigest()[:8]
+    src = CACHE / f"{household}-{n}-{seed}-{tag}"
+    if not (src / ".complete").exists():
+        shutil.rmtree(src, ignore_errors=True)
+        if n > 0:
+            with (
+                start_sim("--fast", "--household", household, robot="script") as node,
+                RobotClient("script", [node.endpoint]) as robot,
+                Memory.open(src) as mem,
+            ):
+                robot.wait_until_ready()
+                remember(robot, mem, encoder, household, n=n, seed=seed)
+        else:
+            src.mkdir(parents=True, exist_ok=True)
+        (src / ".complete").write_text("ok\n")
+    if dest.exists():
+        shutil.rmtree(dest)
+    shutil.copytree(src, dest, ignore=shutil.ignore_patterns(".complete"))
+    return dest
+
+
+def run_script(path: str | Path, echo=print, as_json: bool = False) -> list[TurnResult]:
+    """Run every turn; stops at the first unmet expectation (its TurnResult has failures)."""
+    from agent.core import AgentConfig
+    from agent.service import AgentService, ServiceConfig
+
+    script = load_script(path)
+    household = str(script.get("household", "demo"))
+    n = int(script.get("reminiscence", 40))
+    config = AgentConfig(**{k: v for k, v in (script.get("config") or {}).items()})
+    work = Path(tempfile.mkdtemp(prefix="pga-script-"))
+    memory_dir = cached_memory(household, n, int(script.get("seed", 0)), work / "memory")
+    cfg = ServiceConfig(
+        household=household,
+        memory=memory_dir,
+        fast=True,
+        speaker=script.get("speaker"),
+        reminiscence=0,
+        agent=config,
+    )
+    out: list[TurnResult] = []
+    try:
+        with AgentService(cfg) as svc:
+            for i, turn in enumerate(script["turns"], start=1):
+                result = _turn(svc, i, turn, int(script.get("seed", 0)))
+                out.append(result)
+                _echo(echo, result, as_json)
+                if result.failures:
+                    break
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return out
+
+
+def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
+    t0 = time.monotonic()
+    robot = svc.robot
+    if "speaker" in turn and "say" not in turn:
+        svc.dialogue.speaker = str(turn["speaker"])
+    if turn.get("restart"):
+        svc.restart()
+        res = TurnResult(i, "restart")
+    elif "arrange" in turn:
+        spec = turn["arrange"]
+        spec = {"kind": spec} if isinstance(spec, str) else dict(spec)
+        robot = svc.robot
+        robot.sim_reset(
+            spec.get("kind", "heterogeneous"),
+            int(spec.get("seed", seed)),
+            include=spec.get("include", []),
+        )
+        res = TurnResult(i, "arrange", text=json.dumps(spec))
+    elif "show" in turn:
+        robot.sim_place(str(turn["show"]), spot="show")
+        res = TurnResult(i, "show", text=str(turn["show"]))
+    elif "remove" in turn:
+        robot.sim_place(str(turn["remove"]), remove=True)
+        res = TurnResult(i, "remove", text=str(turn["remove"]))
+    else:
+        text = turn.get("say", "")
+        text = text if isinstance(text, str) else str(text)
+        svc.dialogue.last_grounded = None
+        replies = svc.say(text, turn.get("speaker"))
+        intent = svc.dialogue.last_intent
+        res = TurnResult(
+            i,
+            "say",
+            text=text,
+            replies=[r.text for r in replies],
+            intent=str(intent.kind) if intent is not None else "",
+            grounded=svc.dialogue.last_grounded or "",
+        )
+    res.held = _held(svc)
+    res.seconds = round(time.monotonic() - t0, 2)
+    res.failures = _check(turn.get("expect") or {}, res, svc)
+    return res
+
+
+def _held(svc) -> str:
+    """The object on the handover tray or in the gripper, if any."""
+    tray = svc.robot.description().get("handover_spot", (0.40, 0.28, 0.0))
+    for o in svc.robot.sim_objects():
+        near_tray = ((o["pos"][0] - tray[0]) ** 2 + (o["pos"][1] - tray[1]) ** 2) ** 0.5
+        if o.get("held") or (o["on_table"] and near_tray < TRAY_RADIUS):
+            return str(o["name"])
+    return ""
+
+
+def _check(expect: dict, res: TurnResult, svc) -> list[str]:
+    fails = []
+    joined = "\n".join(res.replies)
+    if "reply" in expect and not re.search(str(expect["reply"]), joined, re.I | re.S):
+        fails.append(f"reply {joined!r} does not match /{expect['reply']}/")
+    if "no_reply" in expect and re.search(str(expect["no_reply"]), joined, re.I | re.S):
+        fails.append(f"reply {joined!r} matches /{expect['no_reply']}/ but should not")
+    if "intent" in expect and res.intent != str(expect["intent"]):
+        fails.append(f"intent {res.intent!r}, expected {expect['intent']!r}")
+    if "grounded" in expect and res.grounded.lower() != str(expect["grounded"]).lower():
+        fails.append(f"grounded {res.grounded!r}, expected {expect['grounded']!r}")
+    if "held" in expect:
+        want = "" if str(expect["held"]).lower() == "none" else str(expect["held"])
+        if res.held != want:
+            fails.append(f"held {res.held or 'nothing'!r}, expected {want or 'nothing'!r}")
+    if "speaker" in expect and svc.dialogue.speaker != str(expect["speaker"]):
+        fails.append(f"speaker {svc.dialogue.speaker!r}, expected {expect['speaker']!r}")
+    return fails
+
+
+def _echo(echo, res: TurnResult, as_json: bool) -> None:
+    if as_json:
+        echo(json.dumps(res.to_dict()))
+        return
+    if res.action == "say":
+        echo(f"[{res.index}] you: {res.text[:120]}")
+        for r in res.replies:
+            echo(f"    pga: {r}")
+    else:
+        echo(f"[{res.index}] ({res.action} {res.text})")
+    for f in res.failures:
+        echo(f"    FAILED: {f}")

@@ -1,0 +1,226 @@
+"""`pga say`, `pga script`, `pga memory …`: talking to the agent and editing its memory."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from agent.runtime import memory_path
+
+
+def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> None:
+    say = sub.add_parser("say", help="one turn with an embedded agent (starts its own sim)")
+    say.add_argument("text", nargs="?", help='what you say, e.g. "get my wallet"')
+    say.add_argument("--audio", help="a WAV file to transcribe instead of text")
+    say.add_argument("--user", default=None, help="who is speaking (default: the household's)")
+    say.add_argument("--memory", help="memory folder")
+    say.add_argument("--household", default="demo")
+    say.add_argument("--connect", default=None, help="use a running robot node at this endpoint")
+    say.set_defaults(func=_say)
+
+    sc = sub.add_parser("script", help="run a dialogue script (YAML); non-zero exit on a miss")
+    sc.add_argument("file")
+    sc.add_argument("--json", action="store_true", help="one JSON record per turn")
+    sc.set_defaults(func=_script)
+
+    mem = sub.add_parser("memory", help="look at or edit the memory")
+    mem.add_argument("--memory", help="memory folder (default ~/.local/share/pga/memory)")
+    msub = mem.add_subparsers(dest="memory_command", required=True, metavar="WHAT")
+    msub.add_parser("list", help="the personal objects").set_defaults(func=_mem_list)
+    show = msub.add_parser("show", help="one object in detail")
+    show.add_argument("name", help='"Alex\'s wallet" or "wallet"')
+    show.set_defaults(func=_mem_show)
+    forget = msub.add_parser("forget", help="forget an object and what was learned about it")
+    forget.add_argument("name")
+    forget.add_argument("--yes", action="store_true", help="do not ask")
+    forget.set_defaults(func=_mem_forget)
+    rename = msub.add_parser("rename", help="rename an object")
+    rename.add_argument("name")
+    rename.add_argument("new_name")
+    rename.set_defaults(func=_mem_rename)
+    exp = msub.add_parser("export", help="write the whole memory to one archive file")
+    exp.add_argument("file")
+    exp.set_defaults(func=_mem_export)
+    imp = msub.add_parser("import", help="replace the memory with an exported archive")
+    imp.add_argument("file")
+    imp.add_argument("--force", action="store_true", help="replace an existing memory (kept aside)")
+    imp.set_defaults(func=_mem_import)
+    msub.add_parser("check", help="verify the database and its files").set_defaults(func=_mem_check)
+    back = msub.add_parser("backup", help="copy the memory to a folder")
+    back.add_argument("dest")
+    back.set_defaults(func=_mem_backup)
+    rest = msub.add_parser("restore", help="restore the memory from a backup folder")
+    rest.add_argument("src")
+    rest.add_argument(
+        "--force", action="store_true", help="replace an existing memory (kept aside)"
+    )
+    rest.set_defaults(func=_mem_restore)
+    del endpoint, robot
+
+
+def _say(args: argparse.Namespace) -> int:
+    from agent.service import AgentService, ServiceConfig
+
+    text = args.text
+    if args.audio:
+        from agent.voice import transcribe_wav
+
+        transcript = transcribe_wav(args.audio)
+        print(f"(heard: {transcript.text!r}, confidence {transcript.confidence:.2f})")
+        if not transcript.ok:
+            print("pga: I didn't catch that clearly — please say it again.")
+            return 1
+        text = transcript.text
+    if not text:
+        print("pga: say what? Give the words, or --audio FILE.wav", file=sys.stderr)
+        return 2
+    cfg = ServiceConfig(
+        household=args.household,
+        memory=memory_path(args.memory),
+        connect=args.connect,
+        speaker=args.user,
+        reminiscence=0,
+    )
+    with AgentService(cfg) as svc:
+        for reply in svc.say(text):
+            print(reply.text)
+    return 0
+
+
+def _script(args: argparse.Namespace) -> int:
+    from agent.script import run_script
+
+    results = run_script(args.file, as_json=args.json)
+    failed = [r for r in results if r.failures]
+    if not args.json:
+        print("FAILED" if failed else f"ok: {len(results)} turns")
+    return 1 if failed else 0
+
+
+def _open(args: argparse.Namespace):
+    from memory import Memory
+
+    return Memory.open(memory_path(args.memory))
+
+
+def _find(mem, name: str):
+    """`Alex's wallet`, `wallet` (unique) -> the object record, or a clear error."""
+    from skills.errors import PgaError
+
+    owner, _, rest = name.partition("'s ")
+    objects = mem.list_objects()
+    users = {u.id: u.name for u in mem.list_users()}
+    if rest:
+        hits = [
+            o
+            for o in objects
+            if users[o.owner].lower() == owner.lower() and o.name.lower() == rest.lower()
+        ]
+    else:
+        hits = [o for o in objects if o.name.lower() == name.lower()]
+    if len(hits) == 1:
+        return hits[0], users
+    if not hits:
+        known = ", ".join(f"{users[o.owner]}'s {o.name}" for o in objects) or "nothing yet"
+        raise PgaError(f"no object called {name!r}; I know: {known}")
+    raise PgaError(f'{name!r} is ambiguous: say whose, e.g. "{users[hits[0].owner]}\'s {name}"')
+
+
+def _mem_list(args: argparse.Namespace) -> int:
+    with _open(args) as mem:
+        users = {u.id: u.name for u in mem.list_users()}
+        stats = {s.object_id: s for s in mem.stats().per_object}
+        objects = mem.list_objects()
+        if not objects:
+            print("no personal objects yet")
+        for o in objects:
+            s = stats.get(o.id)
+            views = s.view_images if s else 0
+            prop = s.nodes.get("propagated", 0) if s else 0
+            print(
+                f"{users[o.owner]}'s {o.name}: {views} views, found in {prop} places"
+                + (f" (also: {', '.join(o.paraphrases)})" if o.paraphrases else "")
+            )
+    return 0
+
+
+def _mem_show(args: argparse.Namespace) -> int:
+    with _open(args) as mem:
+        obj, users = _find(mem, args.name)
+        stats = {s.object_id: s for s in mem.stats().per_object}.get(obj.id)
+        print(
+            json.dumps(
+                {
+                    "id": obj.id,
+                    "owner": users[obj.owner],
+                    "name": obj.name,
+                    "paraphrases": list(obj.paraphrases),
+                    "views": stats.view_images if stats else 0,
+                    "nodes": stats.nodes if stats else {},
+                },
+                indent=2,
+            )
+        )
+    return 0
+
+
+def _mem_forget(args: argparse.Namespace) -> int:
+    with _open(args) as mem:
+        obj, users = _find(mem, args.name)
+        label = f"{users[obj.owner]}'s {obj.name}"
+        if not args.yes:
+            answer = input(f"Forget {label} and everything learned about it? [y/N] ")
+            if answer.strip().lower() not in ("y", "yes"):
+                print("kept")
+                return 1
+        report = mem.forget_object(obj.id)
+        print(
+            f"forgot {label}: {report.images_removed} images, {report.nodes_removed} nodes, "
+            f"{report.labels_cleared} labels"
+        )
+    return 0
+
+
+def _mem_rename(args: argparse.Namespace) -> int:
+    with _open(args) as mem:
+        obj, users = _find(mem, args.name)
+        mem.rename_object(obj.id, args.new_name)
+        print(f"{users[obj.owner]}'s {obj.name} is now {args.new_name}")
+    return 0
+
+
+def _mem_export(args: argparse.Namespace) -> int:
+    with _open(args) as mem:
+        print(f"wrote {mem.export(args.file)}")
+    return 0
+
+
+def _mem_import(args: argparse.Namespace) -> int:
+    from memory import Memory
+
+    with Memory.import_(args.file, memory_path(args.memory), overwrite=args.force) as mem:
+        print(f"imported into {mem.root}")
+    return 0
+
+
+def _mem_check(args: argparse.Namespace) -> int:
+    with _open(args) as mem:
+        problems = mem.check()
+        print("memory ok" if not problems else "\n".join(problems))
+    return 1 if problems else 0
+
+
+def _mem_backup(args: argparse.Namespace) -> int:
+    with _open(args) as mem:
+        print(f"backed up to {mem.backup(Path(args.dest))}")
+    return 0
+
+
+def _mem_restore(args: argparse.Namespace) -> int:
+    from memory import Memory
+
+    with Memory.restore(args.src, memory_path(args.memory), overwrite=args.force) as mem:
+        print(f"restored into {mem.root}")
+    return 0
