@@ -274,6 +274,69 @@ class TeachError(PgaError):
 
 
 # -- propagation -----------------------------------------------------------------------------
+def calibrated_threshold(emb, labels, fixed, initial, image_ids, config) -> float:
+    """The propagation threshold from this memory's own scores (no truth).
+
+    An object appears at most once in an image. So for each taught object, the best score
+    of each image's nodes is one sample: images that show the object score high, the others
+    (its look-alikes, other things) lower. Otsu's cut of those per-image bests separates the
+    two; the threshold is the median cut over the objects. Compared with one cut over every
+    node's best score, look-alikes standing beside the object no longer pull it down.
+    """
+    seeds = fixed & (labels >= 0)
+    k = int(labels[seeds].max()) + 1 if seeds.any() else 0
+    if k == 0:
+        return float(config.threshold)
+    w = np.where(initial, config.taught_weight, 1.0)
+    proto = np.zeros((k, emb.shape[1]))
+    for u in range(k):
+        m = seeds & (labels == u)
+        proto[u] = (emb[m] * w[m, None]).sum(0) / max(w[m].sum(), 1e-9)
+    scores = emb @ proto.T  # (N, K): S(o, u) against the seeds
+    free = ~fixed
+    cuts = []
+    for u in range(k):
+        best: dict[int, float] = {}
+        for img, sc in zip(image_ids[free], scores[free, u], strict=True):
+            best[int(img)] = max(best.get(int(img), -1.0), float(sc))
+        vals = np.array(list(best.values()))
+        if len(vals) >= 4 and vals.max() > vals.min():
+            cuts.append(_otsu(vals))
+    return float(np.median(cuts)) if cuts else float(config.threshold)
+
+
+def _otsu(values: np.ndarray, bins: int = 64) -> float:
+    hist, edges = np.histogram(values, bins=bins)
+    p = hist / hist.sum()
+    centres = (edges[:-1] + edges[1:]) / 2
+    w0 = np.cumsum(p)[:-1]
+    mu0 = np.cumsum(p * centres)[:-1]
+    mu = float((p * centres).sum())
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = (mu * w0 - mu0) ** 2 / (w0 * (1.0 - w0))
+    return float(edges[1:-1][int(np.nanargmax(between))])
+
+
+def one_per_image(labels, confidence, image_ids, fixed) -> np.ndarray:
+    """Keep, per image and object, only the most confident propagated node (an object is in
+    one place at a time); the others go back to unlabelled."""
+    out = np.array(labels, copy=True)
+    taken = {(int(image_ids[r]), int(out[r])) for r in np.flatnonzero((out >= 0) & fixed)}
+    best: dict[tuple[int, int], int] = {}
+    for r in np.flatnonzero((out >= 0) & ~fixed):
+        if (int(image_ids[r]), int(out[r])) in taken:  # the image already shows it, taught
+            out[r] = -1
+            continue
+        key = (int(image_ids[r]), int(out[r]))
+        if key not in best or confidence[r] > confidence[best[key]]:
+            if key in best:
+                out[best[key]] = -1
+            best[key] = int(r)
+        else:
+            out[r] = -1
+    return out
+
+
 @dataclass
 class PropagationStats:
     objects: int
@@ -295,7 +358,7 @@ def run_propagation(
     """
     from dataclasses import replace
 
-    from skills.propagate import PropagationConfig, propagate, suggest_threshold
+    from skills.propagate import PropagationConfig, propagate
 
     t0 = time.monotonic()
     table = memory.node_table(encoder_id=encoder_id)
@@ -321,11 +384,13 @@ def run_propagation(
     if config is None:
         config = PropagationConfig()
         if calibrate:
-            config = replace(config, threshold=float(suggest_threshold(*args)))
+            t = calibrated_threshold(emb, *args[1:], table.image_ids[active], config)
+            config = replace(config, threshold=t)
     result = propagate(*args, config)
     ids = table.ids[active]
     free = ~fixed[active]
-    new = result.labels[free]
+    new = one_per_image(result.labels, result.confidence, table.image_ids[active], fixed[active])
+    new = new[free]
     node_ids = ids[free]
     conf = result.confidence[free]
     keep = new >= 0
