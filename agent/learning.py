@@ -347,62 +347,72 @@ class PropagationStats:
     threshold: float = float("nan")
 
 
-def run_propagation(
-    memory, encoder_id: str, config=None, views: bool = True, calibrate: bool = True
-) -> PropagationStats:
-    """Propagate the taught / view / corrected labels over every node (Sec. III-C).
+@dataclass
+class Propagated:
+    """Propagation's answer for a node table: an object id (or -1) and a source per node."""
 
-    `views=False` is PassivePGA: only the taught images seed the propagation. Without a
-    `config`, the threshold is calibrated on this memory's own similarity scores
-    (`suggest_threshold`: no labels needed) when `calibrate` is set.
+    labels: np.ndarray  # (N,) object id, -1 = none
+    sources: np.ndarray  # (N,) "taught" / "view" / "corrected" / "propagated" / ""
+    confidence: np.ndarray  # (N,) NaN where not propagated
+    threshold: float
+    iterations: int
+
+
+def propagate_labels(table, emb=None, config=None, views: bool = True, calibrate: bool = True):
+    """Propagate a node table's taught / view / corrected labels (Sec. III-C), in memory.
+
+    `views=False` is PassivePGA: only the taught images seed it, the views stay out of the
+    graph. Without a `config` the threshold is calibrated on the table itself
+    (`calibrated_threshold`); an object then gets at most one node per image.
     """
     from dataclasses import replace
 
     from skills.propagate import PropagationConfig, propagate
 
-    t0 = time.monotonic()
-    table = memory.node_table(encoder_id=encoder_id)
-    memory.clear_labels(source="propagated")
-    if len(table) == 0:
-        return PropagationStats(0, 0, {}, 0, 0.0)
-    fixed = table.fixed.copy()
-    if not views:
-        fixed &= table.sources != "view"
-    object_ids = sorted({int(v) for v in table.labels[fixed] if v >= 0})
-    if not object_ids:
-        return PropagationStats(0, len(table), {}, 0, time.monotonic() - t0)
+    n = len(table)
+    keep_fixed = table.fixed & (views | (table.sources != "view"))
+    out_l = np.where(keep_fixed, table.labels, -1)
+    out_s = np.where(keep_fixed, table.sources, "")
+    conf = np.full(n, np.nan)
+    object_ids = sorted({int(v) for v in table.labels[keep_fixed] if v >= 0})
+    if n == 0 or not object_ids:
+        return Propagated(out_l, out_s, conf, float("nan"), 0)
     index = {oid: k for k, oid in enumerate(object_ids)}
-    labels = np.array(
-        [index[int(v)] if f and v >= 0 else -1 for v, f in zip(table.labels, fixed, strict=True)]
-    )
-    # Nodes out of play (views in PassivePGA, a person's "none of mine") neither vote nor move.
-    active = np.ones(len(table), dtype=bool)
-    if not views:
-        active &= table.sources != "view"
-    emb = np.asarray(table.embeddings(), dtype=np.float32)[active]
-    args = (emb, labels[active], fixed[active], table.is_initial[active])
+    # Nodes out of play (views in PassivePGA) neither vote nor move.
+    active = views | (table.sources != "view")
+    fixed = keep_fixed[active]
+    labels = np.array([index[int(v)] if v >= 0 else -1 for v in out_l[active]])
+    emb = np.asarray(emb if emb is not None else table.embeddings(), dtype=np.float32)[active]
+    args = (emb, labels, fixed, table.is_initial[active] & fixed)
     if config is None:
         config = PropagationConfig()
         if calibrate:
-            t = calibrated_threshold(emb, *args[1:], table.image_ids[active], config)
+            t = calibrated_threshold(*args, table.image_ids[active], config)
             config = replace(config, threshold=t)
     result = propagate(*args, config)
-    ids = table.ids[active]
-    free = ~fixed[active]
-    new = one_per_image(result.labels, result.confidence, table.image_ids[active], fixed[active])
-    new = new[free]
-    node_ids = ids[free]
-    conf = result.confidence[free]
-    keep = new >= 0
-    memory.set_labels(
-        node_ids[keep], [object_ids[int(k)] for k in new[keep]], "propagated", conf[keep]
-    )
-    counts = {oid: int((new == k).sum()) for oid, k in index.items()}
+    new = one_per_image(result.labels, result.confidence, table.image_ids[active], fixed)
+    rows = np.flatnonzero(active)
+    for k, r in enumerate(rows):
+        if not fixed[k] and new[k] >= 0:
+            out_l[r] = object_ids[int(new[k])]
+            out_s[r] = "propagated"
+            conf[r] = result.confidence[k]
+    return Propagated(out_l, out_s, conf, float(config.threshold), int(result.iterations))
+
+
+def run_propagation(
+    memory, encoder_id: str, config=None, views: bool = True, calibrate: bool = True
+) -> PropagationStats:
+    """`propagate_labels` over the memory's nodes, written back as "propagated" labels."""
+    t0 = time.monotonic()
+    table = memory.node_table(encoder_id=encoder_id)
+    memory.clear_labels(source="propagated")
+    res = propagate_labels(table, None, config, views, calibrate)
+    prop = res.sources == "propagated"
+    if prop.any():
+        memory.set_labels(table.ids[prop], res.labels[prop], "propagated", res.confidence[prop])
+    objects = sorted({int(v) for v in table.labels[table.fixed] if v >= 0})
+    counts = {oid: int(((res.labels == oid) & prop).sum()) for oid in objects}
     return PropagationStats(
-        len(object_ids),
-        len(table),
-        counts,
-        int(result.iterations),
-        time.monotonic() - t0,
-        float(config.threshold),
+        len(objects), len(table), counts, res.iterations, time.monotonic() - t0, res.threshold
     )

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import re
 import shutil
 import tempfile
@@ -164,6 +165,7 @@ def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
         robot.sim_place(str(turn["remove"]), remove=True)
         res = TurnResult(i, "remove", text=str(turn["remove"]))
     else:
+        before = {o["name"]: o["pos"] for o in robot.sim_objects()}
         text = turn.get("say", "")
         text = text if isinstance(text, str) else str(text)
         svc.dialogue.last_grounded = None
@@ -177,18 +179,19 @@ def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
             intent=str(intent.kind) if intent is not None else "",
             grounded=svc.dialogue.last_grounded or "",
         )
-    res.held = _held(svc)
+        res.held = _held(svc, before)
     res.seconds = round(time.monotonic() - t0, 2)
     res.failures = _check(turn.get("expect") or {}, res, svc)
     return res
 
 
-def _held(svc) -> str:
-    """The object on the handover tray or in the gripper, if any."""
+def _held(svc, before: dict) -> str:
+    """The object the turn put on the handover tray (or left in the gripper), if any."""
     tray = svc.robot.description().get("handover_spot", (0.40, 0.28, 0.0))
     for o in svc.robot.sim_objects():
-        near_tray = ((o["pos"][0] - tray[0]) ** 2 + (o["pos"][1] - tray[1]) ** 2) ** 0.5
-        if o.get("held") or (o["on_table"] and near_tray < TRAY_RADIUS):
+        moved = math.dist(o["pos"][:2], before.get(o["name"], o["pos"])[:2]) > 0.05
+        near_tray = math.dist(o["pos"][:2], tray[:2]) < TRAY_RADIUS
+        if o.get("held") or (o["on_table"] and moved and near_tray):
             return str(o["name"])
     return ""
 

@@ -157,7 +157,6 @@ def evaluate(model, cases: Sequence[Case], text) -> dict[str, float]:
 def row_labels(home, mem, table, row: str, propagate_cfg) -> tuple[np.ndarray, np.ndarray]:
     """The labelling each row trains on (object id per node, source)."""
     from benchmarks.home import true_labels
-    from skills.propagate import propagate, suggest_threshold
 
     labels = np.where(np.isin(table.sources, ("taught", "view")), table.labels, -1)
     sources = np.where(labels >= 0, table.sources, "")
@@ -171,32 +170,10 @@ def row_labels(home, mem, table, row: str, propagate_cfg) -> tuple[np.ndarray, n
         labels = np.where(remi & (truth >= 0), truth, labels)
         sources = np.where(remi & (truth >= 0), "propagated", sources)
         return labels, sources
-    views = row == "pga"
-    fixed = np.isin(table.sources, ("taught", "view")) if views else table.sources == "taught"
-    active = fixed | (table.image_kinds != "view")
-    object_ids = sorted({int(v) for v in labels[fixed] if v >= 0})
-    index = {o: k for k, o in enumerate(object_ids)}
-    lab = np.array([index.get(int(v), -1) if f else -1 for v, f in zip(labels, fixed, strict=True)])
-    emb = np.asarray(table.embeddings(), dtype=np.float32)[active]
-    args = (emb, lab[active], fixed[active], table.is_initial[active])
-    cfg = propagate_cfg or _calibrated(args, suggest_threshold)
-    res = propagate(*args, cfg)
-    out_l = np.where(fixed, labels, -1)
-    out_s = np.where(fixed, sources, "")
-    act_idx = np.flatnonzero(active)
-    for k, r in enumerate(act_idx):
-        if not fixed[r] and res.labels[k] >= 0:
-            out_l[r] = object_ids[int(res.labels[k])]
-            out_s[r] = "propagated"
-    return out_l, out_s
+    from agent.learning import propagate_labels
 
-
-def _calibrated(args, suggest):
-    from dataclasses import replace
-
-    from skills.propagate import PropagationConfig
-
-    return replace(PropagationConfig(), threshold=float(suggest(*args)))
+    res = propagate_labels(table, None, propagate_cfg, views=row == "pga")
+    return res.labels, res.sources
 
 
 def propagation_accuracy(home, table, labels, sources) -> dict[str, float]:
