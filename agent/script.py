@@ -4,6 +4,8 @@
     seed: 0
     speaker: Alex
     reminiscence: 40            # tables in the memory the script starts from (cached)
+    taught:                     # objects already learned before the first turn (cached)
+      - {owner: Sam, name: vitamins, instance: pill_bottle_02}
     config: {views: 4, finetune_epochs: 4}
     turns:
       - arrange: heterogeneous  # or {kind: homogeneous, seed: 3, include: [pill_bottle_03]}
@@ -77,33 +79,58 @@ def load_script(path: str | Path) -> dict:
     return data
 
 
-def cached_memory(household: str, n: int, seed: int, dest: Path) -> Path:
-    """A memory holding just the Reminiscence of `n` tables, copied from a cache."""
-    from agent.learning import remember
+def cached_memory(
+    household: str, n: int, seed: int, dest: Path, taught: list | None = None, config=None
+) -> Path:
+    """A memory with the Reminiscence of `n` tables and the `taught` objects already learned
+    (each shown once on a sparse table, then propagation and fine-tuning), copied from a
+    cache so scripts do not redo the robot's work."""
+    from agent.core import Agent, AgentConfig
+    from agent.learning import remember, teach
     from agent.simproc import start_sim
     from memory import Memory
     from skills.encoder import load_encoder
     from skills.robot import RobotClient
 
     encoder = load_encoder()
-    tag = hashlib.sha1(encoder.encoder_id.encode()).hexdigest()[:8]
-    src = CACHE / f"{household}-{n}-{seed}-{tag}"
+    config = config or AgentConfig()
+    taught = taught or []
+    key = json.dumps(
+        [household, n, seed, taught, config.views, config.finetune_epochs, encoder.encoder_id, 2]
+    )
+    src = CACHE / f"{household}-{n}-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
     if not (src / ".complete").exists():
         shutil.rmtree(src, ignore_errors=True)
-        if n > 0:
-            with (
-                start_sim("--fast", "--household", household, robot="script") as node,
-                RobotClient("script", [node.endpoint]) as robot,
-                Memory.open(src) as mem,
-            ):
-                robot.wait_until_ready()
+        src.mkdir(parents=True)
+        with (
+            start_sim("--fast", "--household", household, robot="script") as node,
+            RobotClient("script", [node.endpoint]) as robot,
+            Memory.open(src / "memory") as mem,
+        ):
+            robot.wait_until_ready()
+            if n > 0:
                 remember(robot, mem, encoder, household, n=n, seed=seed)
-        else:
-            src.mkdir(parents=True, exist_ok=True)
+            for k, t in enumerate(taught):
+                robot.sim_reset("sparse", 80_000 + k, household=household)
+                robot.sim_place(t["instance"], spot="show")
+                res = teach(
+                    robot,
+                    mem,
+                    encoder,
+                    t["owner"],
+                    t["name"],
+                    t.get("paraphrases", []),
+                    n_views=config.views,
+                )
+                mem.advance_teach(res.teach_id, "done")
+            if taught:
+                agent = Agent(robot, mem, config)
+                agent._encoder = encoder
+                agent.relearn()
         (src / ".complete").write_text("ok\n")
     if dest.exists():
         shutil.rmtree(dest)
-    shutil.copytree(src, dest, ignore=shutil.ignore_patterns(".complete"))
+    shutil.copytree(src / "memory", dest)
     return dest
 
 
@@ -117,7 +144,9 @@ def run_script(path: str | Path, echo=print, as_json: bool = False) -> list[Turn
     n = int(script.get("reminiscence", 40))
     config = AgentConfig(**{k: v for k, v in (script.get("config") or {}).items()})
     work = Path(tempfile.mkdtemp(prefix="pga-script-"))
-    memory_dir = cached_memory(household, n, int(script.get("seed", 0)), work / "memory")
+    memory_dir = cached_memory(
+        household, n, int(script.get("seed", 0)), work / "memory", script.get("taught"), config
+    )
     cfg = ServiceConfig(
         household=household,
         memory=memory_dir,
