@@ -159,12 +159,12 @@ class DialogueManager:
             and self.pending.choose is not None
             and kind not in ("stop", "cancel", "help", "identify")
         ):
-            pending = self.pending
+            pending, self.pending = self.pending, None
+            state, self.state = self.state, State.IDLE
             answer = pending.choose(intent.text)
             if answer is not None:
-                self.pending = None
-                self.state = State.IDLE
                 return answer
+            self.pending, self.state = pending, state  # not an answer: still waiting
         if self.pending is not None and kind in ("cancel", "stop", "no"):
             self.pending = None
             self.state = State.IDLE
@@ -231,14 +231,30 @@ class DialogueManager:
                 f"{whose} {phrase}. Show me yours and tell me what it is?"
             ]
         if len(intent.candidates) > 1:
-            names = " or ".join(
-                f"{owner_phrase(c.owner, self.speaker)} {c.name}" for c in intent.candidates[:3]
-            )
+            cands = intent.candidates[:3]
+            names = " or ".join(f"{owner_phrase(c.owner, self.speaker)} {c.name}" for c in cands)
+            self._ask_which(intent, cands)
             return None, [f"Do you mean {names}?"]
         return None, [
             f"I don't know {whose} {phrase} yet — could you show it to me? "
             "Put it on the show spot and say *this is my …*."
         ]
+
+    def _ask_which(self, intent, candidates) -> None:
+        """Name ambiguity: the answer ("the coffee mug") picks one; the request is re-run."""
+        from dataclasses import replace
+
+        self.state = State.CLARIFYING
+
+        def choose(answer: str) -> list[str] | None:
+            t = answer.lower()
+            hits = [c for c in candidates if c.name.lower() in t or t.strip(" .!?") in c.name]
+            if len(hits) != 1:
+                return None
+            picked = replace(intent, match=hits[0], candidates=())
+            return self._dispatch(picked)
+
+        self.pending = Pending(choose=choose)
 
     def _ground(self, obs, object_id: int):
         """(best index or None, runner-up, grounding) with the agent's confidence rules."""

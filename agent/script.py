@@ -14,6 +14,9 @@
         expect: {reply: "Got it", intent: teach}
       - say: bring me the pills I take at night
         expect: {intent: fetch, grounded: sleeping pills, held: pill_bottle_03}
+      - say: bring me my vitamins
+        speaker: Sam            # who says it (default: the script's speaker)
+        stop_after: 2.0         # say "stop" 2 s into this turn
       - restart: true           # restart the agent and the sim node; the memory stays
 
 `expect` keys: `reply` (regex searched in the joined replies, case-insensitive), `no_reply`
@@ -39,7 +42,7 @@ import yaml
 from skills.errors import PgaError
 
 CACHE = Path(tempfile.gettempdir()) / "pga-script-memories"
-TURN_KEYS = {"say", "show", "arrange", "restart", "expect", "speaker", "remove"}
+TURN_KEYS = {"say", "show", "arrange", "restart", "expect", "speaker", "remove", "stop_after"}
 EXPECT_KEYS = {"reply", "no_reply", "intent", "grounded", "held", "speaker"}
 TRAY_RADIUS = 0.09  # [m] an object this close to the handover tray was handed over
 
@@ -198,7 +201,15 @@ def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
         text = turn.get("say", "")
         text = text if isinstance(text, str) else str(text)
         svc.dialogue.last_grounded = None
+        timer = None
+        if "stop_after" in turn:  # the person says "stop" while the arm is moving
+            import threading
+
+            timer = threading.Timer(float(turn["stop_after"]), lambda: svc.say("stop"))
+            timer.start()
         replies = svc.say(text, turn.get("speaker"))
+        if timer is not None:
+            timer.join()
         intent = svc.dialogue.last_intent
         res = TurnResult(
             i,
