@@ -1,0 +1,17 @@
+# Where is it, when it is on the table.
+household: demo
+seed: 1
+speaker: Alex
+reminiscence: 40
+config: {views: 4, finetune_epochs: 4}
+taught:
+  - {owner: Alex, name: sleeping pills, instance: pill_bottle_03, paraphrases: [pills I take at night, sleep medication]}
+  - {owner: Alex, name: coffee mug, instance: mug_03, paraphrases: [morning mug]}
+  - {owner: Sam, name: vitamins, instance: pill_bottle_02, paraphrases: [daily vitamins]}
+  - {owner: Sam, name: phone, instance: phone_02, paraphrases: [mobile]}
+turns:
+  - arrange: {kind: heterogeneous, seed: 24, include: [mug_03]}
+  - say: where is my coffee mug?
+    expect: {intent: inspect, grounded: coffee mug, reply: "coffee mug is .*(left|right|middle)", held: none}
+  - say: do you see my coffee mug?
+    expect: {intent: inspect, reply: "^Yes"}

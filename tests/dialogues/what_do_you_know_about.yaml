@@ -1,0 +1,16 @@
+# What the agent learned about one object.
+household: demo
+seed: 1
+speaker: Alex
+reminiscence: 40
+config: {views: 4, finetune_epochs: 4}
+taught:
+  - {owner: Alex, name: sleeping pills, instance: pill_bottle_03, paraphrases: [pills I take at night, sleep medication]}
+  - {owner: Alex, name: coffee mug, instance: mug_03, paraphrases: [morning mug]}
+  - {owner: Sam, name: vitamins, instance: pill_bottle_02, paraphrases: [daily vitamins]}
+  - {owner: Sam, name: phone, instance: phone_02, paraphrases: [mobile]}
+turns:
+  - say: what do you know about my sleeping pills?
+    expect: {intent: inspect, reply: "looked at it from 4 sides"}
+  - say: what do you know about Sam's phone?
+    expect: {reply: "Sam's phone"}

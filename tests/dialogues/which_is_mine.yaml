@@ -1,0 +1,15 @@
+# 'Which one is mine?' names the speaker's things on the table.
+household: demo
+seed: 1
+speaker: Alex
+reminiscence: 40
+config: {views: 4, finetune_epochs: 4}
+taught:
+  - {owner: Alex, name: sleeping pills, instance: pill_bottle_03, paraphrases: [pills I take at night, sleep medication]}
+  - {owner: Alex, name: coffee mug, instance: mug_03, paraphrases: [morning mug]}
+  - {owner: Sam, name: vitamins, instance: pill_bottle_02, paraphrases: [daily vitamins]}
+  - {owner: Sam, name: phone, instance: phone_02, paraphrases: [mobile]}
+turns:
+  - arrange: {kind: heterogeneous, seed: 36, include: [mug_03, pill_bottle_02]}
+  - say: which one is mine?
+    expect: {intent: inspect, reply: "your coffee mug", no_reply: "vitamins"}
