@@ -227,7 +227,7 @@ def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
 
 def _held(svc, before: dict) -> str:
     """The object the turn put on the handover tray (or left in the gripper), if any."""
-    tray = svc.robot.description().get("handover_spot", (0.40, 0.28, 0.0))
+    tray = svc.robot.description()["handover_spot"]
     for o in svc.robot.sim_objects():
         moved = math.dist(o["pos"][:2], before.get(o["name"], o["pos"])[:2]) > 0.05
         near_tray = math.dist(o["pos"][:2], tray[:2]) < TRAY_RADIUS

@@ -267,7 +267,7 @@ class Grasper:
         )
         desc = robot.description()
         self.table_z = float(desc.get("table", {}).get("top_z", 0.0))
-        self.handover = tuple(desc.get("handover_spot", (0.40, 0.28, 0.0)))
+        self.handover = tuple(desc["handover_spot"])
         self.home = np.asarray(desc.get("home", self.kin.home), dtype=float)
         self._rng = np.random.default_rng(0)
 

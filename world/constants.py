@@ -46,4 +46,4 @@ REACH_BAND = (0.20, 0.48)
 
 # Spots on the table [m], world frame.
 SHOW_SPOT = (0.33, 0.0)  # front-centre, where a person puts down an object to show it
-HANDOVER_SPOT = (0.40, 0.28, 0.0)  # a tray near the person's side of the table
+HANDOVER_SPOT = (0.30, 0.30, 0.0)  # a tray on the left, inside the top-down reach (r = 0.42 m)

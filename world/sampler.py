@@ -169,6 +169,15 @@ def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
     return False
 
 
+TRAY_KEEPOUT = 0.09  # [m] no object stands this close to the handover tray's centre
+
+
+def _clear_of_tray(corners: np.ndarray) -> bool:
+    hx, hy, _ = C.HANDOVER_SPOT
+    pts = np.vstack([corners, corners.mean(axis=0)])
+    return bool(np.all(np.hypot(pts[:, 0] - hx, pts[:, 1] - hy) > TRAY_KEEPOUT))
+
+
 def _inside_table(corners: np.ndarray) -> bool:
     (x0, x1), (y0, y1) = C.TABLE_X_RANGE, C.TABLE_Y_RANGE
     m = TABLE_MARGIN
@@ -229,7 +238,7 @@ def _place(
             if not r0 <= math.hypot(x, y) <= r1:
                 continue
             corners = _corners(poly, x, y, yaw)
-            if not _inside_table(corners):
+            if not _inside_table(corners) or not _clear_of_tray(corners):
                 continue
             if all(_separated(corners, c, gap) for _, c in placed):
                 placed.append((Placement(inst.name, x, y, yaw), corners))
