@@ -14,6 +14,7 @@ BENCHMARKS = {
     "capture": "benchmarks.capture",
     "propagation": "benchmarks.propagation",
     "graspmine": "benchmarks.graspmine",
+    "agent": "benchmarks.agent",
 }
 
 
