@@ -104,11 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
     snap.add_argument("--noise", action="store_true", help="D435-like depth noise")
     snap.set_defaults(func=_sim_snapshot)
 
-    from agent import learn_cli, robot_cli, talk_cli
+    from agent import learn_cli, remote_cli, robot_cli, talk_cli
 
     robot_cli.add_parser(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
     learn_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
     talk_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
+    remote_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
 
     bench = sub.add_parser("bench", help="run a benchmark; results go to benchmarks/results/")
     bench.add_argument("name", help="benchmark name (render, …)")

@@ -15,6 +15,7 @@ BENCHMARKS = {
     "propagation": "benchmarks.propagation",
     "graspmine": "benchmarks.graspmine",
     "agent": "benchmarks.agent",
+    "remote": "benchmarks.remote",
 }
 
 

@@ -61,9 +61,15 @@ def machine() -> dict[str, object]:
         "python": platform.python_version(),
         "platform": platform.platform(),
     }
-    for mod in ("torch", "mujoco", "open3d", "zenoh"):
+    from importlib import metadata
+
+    dists = {"torch": "torch", "mujoco": "mujoco", "open3d": "open3d-cpu", "zenoh": "eclipse-zenoh"}
+    for mod, dist in dists.items():
         if mod in sys.modules:
-            info[mod] = getattr(sys.modules[mod], "__version__", "?")
+            try:
+                info[mod] = metadata.version(dist)
+            except metadata.PackageNotFoundError:
+                info[mod] = getattr(sys.modules[mod], "__version__", "?")
     return info
 
 
