@@ -110,6 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
     learn_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
     talk_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
     remote_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
+    from tui import cli as tui_cli
+
+    tui_cli.add_parser(sub)
 
     bench = sub.add_parser("bench", help="run a benchmark; results go to benchmarks/results/")
     bench.add_argument("name", help="benchmark name (render, …)")

@@ -1,0 +1,104 @@
+"""`pga chat`: the terminal chat with an embedded agent.
+
+`add_parser(sub)` adds the sub-command to `pga`'s parser; it imports nothing heavy (textual is
+imported only when the chat runs). `python -m tui.cli chat …` runs it on its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+DEFAULT_LOG = Path(tempfile.gettempdir()) / "pga-chat.log"  # the TUI owns the terminal
+DEFAULT_REMINISCENCE = 400  # tables, as agent.service.ServiceConfig (not imported: keep light)
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    chat = sub.add_parser(
+        "chat",
+        help="talk to the robot in the terminal (starts its sim unless --connect)",
+        description=(
+            "The chat: teach the robot your things, ask for them, watch it work. With no "
+            "options: the demo household, a sim robot started and stopped with the chat, "
+            "the memory in its default place."
+        ),
+    )
+    chat.add_argument("--user", default=None, help="who is speaking (default: the household's)")
+    chat.add_argument("--household", default="demo", help="household name (default: demo)")
+    chat.add_argument("--memory", default=None, help="memory folder (default: $PGA_MEMORY or "
+                      "~/.local/share/pga/memory)")  # fmt: skip
+    chat.add_argument(
+        "--connect", default=None, metavar="ENDPOINT",
+        help="use the robot node running at this Zenoh endpoint instead of starting a sim",
+    )  # fmt: skip
+    chat.add_argument("--voice", action="store_true", help="speak the replies aloud")
+    chat.add_argument(
+        "--reminiscence", type=int, default=DEFAULT_REMINISCENCE, metavar="N",
+        help=f"tables to collect in the background (default {DEFAULT_REMINISCENCE}; 0: none)",
+    )  # fmt: skip
+    chat.add_argument("--fast", action="store_true", help="sim physics as fast as possible")
+    chat.add_argument("--log", default=str(DEFAULT_LOG), help=f"log file (default {DEFAULT_LOG})")
+    chat.set_defaults(func=run_chat)
+    return chat
+
+
+def _log_to_file(path: str, verbose: bool) -> None:
+    """Log to a file: a stream handler would write over the chat's screen."""
+    root = logging.getLogger()
+    terminal = {id(s) for s in (sys.stderr, sys.stdout, sys.__stderr__, sys.__stdout__)}
+    for old in list(root.handlers):
+        if isinstance(old, logging.StreamHandler) and id(old.stream) in terminal:
+            root.removeHandler(old)
+    handler = logging.FileHandler(path, encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    root.addHandler(handler)
+    root.setLevel(logging.DEBUG if verbose else logging.INFO)
+
+
+def run_chat(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+    _log_to_file(args.log, bool(getattr(args, "verbose", False)))
+    from agent.runtime import memory_path
+    from agent.service import AgentService, ServiceConfig
+    from tui.app import ChatApp  # imports textual-image, before App.run()
+
+    cfg = ServiceConfig(
+        household=args.household,
+        memory=memory_path(args.memory),
+        connect=args.connect,
+        fast=args.fast,
+        speaker=args.user,
+        reminiscence=max(0, args.reminiscence),
+    )
+    service = AgentService(cfg)
+    app = ChatApp(service, household=args.household, voice=args.voice)
+    try:
+        app.run()
+    finally:
+        print("pga: stopping the robot…", file=sys.stderr)
+        service.close()
+    return app.return_code or 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="pga")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    add_parser(parser.add_subparsers(dest="command", required=True, metavar="COMMAND"))
+    args = parser.parse_args(argv)
+    from skills.errors import PgaError
+
+    try:
+        return int(args.func(args))
+    except PgaError as exc:
+        print(f"pga: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,124 @@
+"""Push-to-talk for the chat: record from the microphone until the key is pressed again, then
+turn the audio into text with whatever `agent.voice` offers.
+
+`agent.voice` is optional here: it is imported only when the person presses the talk key, and
+anything missing (the module, its recogniser, a microphone) becomes a `VoiceUnavailable` whose
+message tells the person to type instead.
+"""
+
+from __future__ import annotations
+
+import inspect
+import logging
+import tempfile
+import threading
+import wave
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from skills.errors import PgaError
+
+log = logging.getLogger(__name__)
+
+SAMPLE_RATE = 16_000  # [Hz] what pocketsphinx's en-us acoustic model expects
+MAX_SECONDS = 15.0  # [s] a push-to-talk turn ends by itself after this long
+NO_MICROPHONE = "no microphone found — type instead"
+
+
+class VoiceUnavailable(PgaError):
+    """Push-to-talk cannot work here (no recogniser, no microphone)."""
+
+
+def _text_of(result: Any) -> str:
+    """A transcript object (`.text`, `.ok`) or a plain string -> the words ("" if unsure)."""
+    if isinstance(result, str):
+        return result.strip()
+    if getattr(result, "ok", True) is False:
+        return ""
+    return str(getattr(result, "text", "") or "").strip()
+
+
+def _accepts(fn: Callable[..., Any], name: str) -> bool:
+    try:
+        return name in inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+class PushToTalk:
+    """One microphone and one recogniser. `record(stop)` blocks until `stop` is set."""
+
+    def __init__(self, voice: Any, sounddevice: Any) -> None:
+        self._voice = voice
+        self._sd = sounddevice
+
+    @classmethod
+    def open(cls) -> PushToTalk:
+        """Raises VoiceUnavailable with a message for the person when it cannot work."""
+        try:
+            import agent.voice as voice
+        except ImportError as exc:
+            raise VoiceUnavailable(f"{NO_MICROPHONE} (speech recognition missing: {exc})") from None
+        if not any(hasattr(voice, n) for n in ("transcribe", "transcribe_wav")):
+            raise VoiceUnavailable(f"{NO_MICROPHONE} (agent.voice cannot transcribe yet)")
+        try:
+            import sounddevice
+        except (ImportError, OSError) as exc:  # OSError: the PortAudio library is missing
+            raise VoiceUnavailable(f"{NO_MICROPHONE} ({exc})") from None
+        try:
+            sounddevice.query_devices(kind="input")
+        except (ValueError, sounddevice.PortAudioError) as exc:
+            raise VoiceUnavailable(f"{NO_MICROPHONE} ({exc})") from None
+        return cls(voice, sounddevice)
+
+    def record(self, stop: threading.Event, max_seconds: float = MAX_SECONDS) -> np.ndarray:
+        """Mono int16 samples at SAMPLE_RATE from now until `stop` is set (or max_seconds)."""
+        chunks: list[np.ndarray] = []
+        try:
+            with self._sd.InputStream(
+                samplerate=SAMPLE_RATE,
+                channels=1,
+                dtype="int16",
+                callback=lambda data, *_: chunks.append(data[:, 0].copy()),
+            ):
+                stop.wait(timeout=max_seconds)
+        except self._sd.PortAudioError as exc:
+            raise VoiceUnavailable(f"{NO_MICROPHONE} ({exc})") from None
+        return np.concatenate(chunks) if chunks else np.zeros(0, dtype=np.int16)
+
+    def transcribe(self, audio: np.ndarray, objects: Sequence[Any] = ()) -> str:
+        """The words in `audio` ("" when the recogniser was not sure)."""
+        voice = self._voice
+        fn = getattr(voice, "transcribe", None)
+        if fn is not None:
+            kwargs: dict[str, Any] = {}
+            if _accepts(fn, "sample_rate"):
+                kwargs["sample_rate"] = SAMPLE_RATE
+            if objects and _accepts(fn, "objects"):
+                kwargs["objects"] = list(objects)
+            return _text_of(fn(audio, **kwargs))
+        with tempfile.TemporaryDirectory(prefix="pga-talk-") as tmp:
+            path = Path(tmp) / "talk.wav"
+            with wave.open(str(path), "wb") as w:
+                w.setnchannels(1)
+                w.setsampwidth(2)
+                w.setframerate(SAMPLE_RATE)
+                w.writeframes(audio.astype(np.int16).tobytes())
+            return _text_of(voice.transcribe_wav(str(path)))
+
+
+def speak(text: str) -> None:
+    """Say `text` aloud with agent.voice's speech out, if it has one (else nothing)."""
+    try:
+        import agent.voice as voice
+    except ImportError:
+        return
+    fn = getattr(voice, "speak", None) or getattr(voice, "say", None)
+    if callable(fn):
+        try:
+            fn(text)
+        except (OSError, PgaError) as exc:
+            log.warning("could not speak: %s", exc)
