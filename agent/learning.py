@@ -372,7 +372,7 @@ def propagate_labels(table, emb=None, config=None, views: bool = True, calibrate
     n = len(table)
     keep_fixed = table.fixed & (views | (table.sources != "view"))
     out_l = np.where(keep_fixed, table.labels, -1)
-    out_s = np.where(keep_fixed, table.sources, "")
+    out_s = np.where(keep_fixed, table.sources, "").astype(object)  # fixed-width str truncates
     conf = np.full(n, np.nan)
     object_ids = sorted({int(v) for v in table.labels[keep_fixed] if v >= 0})
     if n == 0 or not object_ids:

@@ -159,11 +159,11 @@ def row_labels(home, mem, table, row: str, propagate_cfg) -> tuple[np.ndarray, n
     from benchmarks.home import true_labels
 
     labels = np.where(np.isin(table.sources, ("taught", "view")), table.labels, -1)
-    sources = np.where(labels >= 0, table.sources, "")
+    sources = np.where(labels >= 0, table.sources, "").astype(object)
     if row == "direct":
         keep = table.sources == "taught"
         keep &= table.is_initial
-        return np.where(keep, labels, -1), np.where(keep, "taught", "")
+        return np.where(keep, labels, -1), np.where(keep, "taught", "").astype(object)
     if row == "supervised":
         truth, _ = true_labels(home, table)
         remi = table.image_kinds == "reminiscence"
