@@ -60,6 +60,10 @@ def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> N
     g.add_argument("--epochs", type=int, default=20)
     g.add_argument("--seed", type=int, default=0)
     g.set_defaults(func=_train_generic)
+    hd = trs.add_parser("head", help="train the instance head on the pre-training households")
+    hd.add_argument("--scenes", type=int, default=150, help="tables per pre-training household")
+    hd.add_argument("--seed", type=int, default=0)
+    hd.set_defaults(func=_train_head)
     p = trs.add_parser("personal", help="propagate and fine-tune on the memory's objects")
     p.add_argument("--memory")
     p.set_defaults(func=_train_personal)
@@ -146,6 +150,15 @@ def _train_generic(args: argparse.Namespace) -> int:
         seed=args.seed,
         progress=_bar,
     )
+    for k, v in stats.items():
+        print(f"{k:>16}: {v}")
+    return 0
+
+
+def _train_head(args: argparse.Namespace) -> int:
+    from agent.head import train_head
+
+    stats = train_head(scenes=args.scenes, seed=args.seed, progress=_bar)
     for k, v in stats.items():
         print(f"{k:>16}: {v}")
     return 0

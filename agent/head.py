@@ -1,0 +1,152 @@
+"""An instance head: a linear map on the encoder's embeddings that tells look-alikes apart.
+
+Frozen ImageNet features (+ colour) rank a person's pill bottle close to every other white
+pill bottle, so propagation cannot tell "my pills" from the look-alikes beside them
+(shared/ref/stack-notes.md §6). The head is trained contrastively (supervised contrastive
+loss, SupCon) on crops of the *pre-training* households only: crops of the same object in
+different tables are positives, everything else — its look-alikes included — negatives. It
+learns which differences mean "another object" (an accent colour, a logo, a cap) and which
+do not (pose, place, lighting), and it is applied to the stored embeddings, so nothing is
+re-encoded. Evaluation households are never seen (their objects share no instance with the
+pre-training homes).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+HEAD_PATH = Path(__file__).resolve().parents[1] / "skills" / "assets" / "instance_head.npz"
+HEAD_DIM = 256
+TEMPERATURE = 0.1  # SupCon temperature (the stack notes' probe used 0.1)
+
+Progress = Callable[[float, str], None]
+
+
+def project(emb: np.ndarray, weights: np.ndarray | None) -> np.ndarray:
+    """Embeddings (N, D) through the head, unit rows; unchanged when there is no head."""
+    if weights is None:
+        return np.asarray(emb, dtype=np.float32)
+    z = np.asarray(emb, dtype=np.float32) @ weights
+    return (z / np.maximum(np.linalg.norm(z, axis=1, keepdims=True), 1e-9)).astype(np.float32)
+
+
+def load_head(encoder_id: str, path: Path = HEAD_PATH) -> np.ndarray | None:
+    """The head for this encoder, or None (propagation then uses the raw embeddings)."""
+    if not path.exists():
+        return None
+    data = np.load(path, allow_pickle=False)
+    if str(data["encoder_id"]) != encoder_id:
+        return None
+    return np.asarray(data["weights"], dtype=np.float32)
+
+
+def collect(scenes_per_household: int, seed: int, encoder, progress: Progress | None = None):
+    """(embeddings (N, D), instance labels (N,)) of proposals matched to sim objects of the
+    pre-training households."""
+    from agent.simproc import start_sim
+    from agent.training import PRETRAIN_HOUSEHOLDS, sim_frames
+    from skills.robot import RobotClient
+
+    xs, ys = [], []
+    for h, house in enumerate(PRETRAIN_HOUSEHOLDS):
+        with (
+            start_sim("--fast", "--household", house, robot="head") as node,
+            RobotClient("head", [node.endpoint]) as robot,
+        ):
+            robot.wait_until_ready()
+            for lf in sim_frames(
+                robot,
+                house,
+                scenes_per_household,
+                seed * 10_000 + 5000 + h * 1000,
+                encoder,
+                progress=progress,
+            ):
+                for i, t in enumerate(lf.truth_index):
+                    if t >= 0:
+                        xs.append(np.asarray(lf.features.visual[i]))  # type: ignore[attr-defined]
+                        ys.append(f"{house}/{lf.truth[t]['name']}")
+    return np.stack(xs).astype(np.float32), np.array(ys)
+
+
+def train(x: np.ndarray, y: np.ndarray, steps: int = 400, seed: int = 0, lr: float = 2e-3):
+    """A linear SupCon head (D -> HEAD_DIM) on (x, y); returns the weights (D, HEAD_DIM)."""
+    import torch
+
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    classes, yi = np.unique(y, return_inverse=True)
+    xt = torch.from_numpy(x)
+    w = torch.nn.Parameter(torch.randn(x.shape[1], HEAD_DIM) / np.sqrt(x.shape[1]))
+    opt = torch.optim.Adam([w], lr=lr)
+    batch = min(512, len(x))
+    for _ in range(steps):
+        # Balanced batches: a few crops of many objects, so every anchor has positives.
+        picks = []
+        for c in rng.permutation(len(classes))[: max(2, batch // 8)]:
+            members = np.flatnonzero(yi == c)
+            picks += list(rng.choice(members, size=min(8, len(members)), replace=False))
+        idx = torch.tensor(picks)
+        z = torch.nn.functional.normalize(xt[idx] @ w, dim=1)
+        lab = torch.from_numpy(yi[picks])
+        sim = z @ z.T / TEMPERATURE
+        eye = torch.eye(len(idx), dtype=torch.bool)
+        sim = sim.masked_fill(eye, -1e9)
+        pos = (lab[:, None] == lab[None, :]) & ~eye
+        logp = torch.log_softmax(sim, dim=1)
+        has = pos.any(1)
+        loss = -(logp * pos).sum(1)[has] / pos.sum(1)[has]
+        loss = loss.mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    return w.detach().numpy().astype(np.float32)
+
+
+def retrieval_accuracy(x: np.ndarray, y: np.ndarray, weights: np.ndarray | None) -> float:
+    """Leave-one-out nearest neighbour: how often a crop's closest other crop is the same
+    object (higher = look-alikes better separated)."""
+    z = project(x, weights)
+    s = z @ z.T
+    np.fill_diagonal(s, -9.0)
+    return float(np.mean(y[s.argmax(1)] == y))
+
+
+def train_head(
+    out: Path = HEAD_PATH, scenes: int = 150, seed: int = 0, progress: Progress | None = None
+) -> dict:
+    """Collect, train, check on held-out tables, save. Returns the stats."""
+    from skills.encoder import load_encoder
+
+    encoder = load_encoder()
+    t0 = time.monotonic()
+    x, y = collect(scenes, seed, encoder, progress)
+    collect_s = time.monotonic() - t0
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(x))
+    cut = int(0.8 * len(x))
+    tr, va = order[:cut], order[cut:]
+    t1 = time.monotonic()
+    weights = train(x[tr], y[tr], seed=seed)
+    train_s = time.monotonic() - t1
+    stats = {
+        "crops": len(x),
+        "objects": len(np.unique(y)),
+        "retrieval_raw": retrieval_accuracy(x[va], y[va], None),
+        "retrieval_head": retrieval_accuracy(x[va], y[va], weights),
+        "collect_seconds": round(collect_s, 1),
+        "train_seconds": round(train_s, 1),
+        "encoder_id": encoder.encoder_id,
+        "command": f"pga train head --scenes {scenes} --seed {seed}",
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.stem + ".tmp.npz")
+    np.savez(tmp, weights=weights, encoder_id=np.array(encoder.encoder_id))
+    tmp.replace(out)
+    out.with_suffix(".json").write_text(json.dumps(stats, indent=2) + "\n")
+    return stats
