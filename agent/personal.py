@@ -149,11 +149,19 @@ def examples_from_labels(
         else:
             pending.append((frame, text, idx.index(r), SOURCE_WEIGHT[src]))
         counts[src] += 1
-    # "Not here": home tables where none of the object's nodes is.
+    # "Not here": home tables that surely do not show the object — none of its nodes, and
+    # even their most similar node is less like it than on half the tables (propagation
+    # misses appearances, so "no label" alone is not "not there").
     tables = [img for img in frames if len(frames[img][0]) > 1]
     for oid in objects:
         has = {int(table.image_ids[r]) for r in np.flatnonzero(labels == oid)}
-        without = [img for img in tables if img not in has]
+        mine = np.flatnonzero(labels == oid)
+        if len(mine) == 0:
+            continue
+        proto = emb[mine].mean(axis=0)
+        best = {img: float((frames[img][1].visual @ proto).max()) for img in tables}
+        cut = float(np.median(list(best.values()))) if best else 0.0
+        without = [img for img in tables if img not in has and best[img] < cut]
         for img in rng.permutation(len(without))[:ABSENT_PER_OBJECT]:
             frame = frames[without[int(img)]][1]
             options = texts[oid]
