@@ -9,6 +9,8 @@ import pytest
 
 from skills.grasp import (
     MAX_GRIP_WIDTH,
+    PAD_BELOW_TCP,
+    TABLE_CLEARANCE,
     Grasper,
     GraspError,
     ObjectGeometry,
@@ -55,7 +57,8 @@ def test_candidates_close_across_the_narrow_side_first() -> None:
     assert plans[0].kind == "top" and plans[0].width == pytest.approx(0.06, abs=0.005)
     closing = plans[0].rotation[:, 0]  # the pads close along tool x
     assert abs(closing[1]) > 0.99, "across the box's narrow (y) side"
-    assert plans[0].position[2] - 0.025 >= 0.005, "fingertips stay above the table"
+    tips = plans[0].position[2] - PAD_BELOW_TCP
+    assert TABLE_CLEARANCE - 1e-9 <= tips < 0.02, "fingertips low, but above the table"
 
 
 def test_too_wide_objects_have_no_grasp() -> None:
