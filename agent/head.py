@@ -45,6 +45,15 @@ def load_head(encoder_id: str, path: Path = HEAD_PATH) -> np.ndarray | None:
     return np.asarray(data["weights"], dtype=np.float32)
 
 
+def head_fingerprint(path: Path = HEAD_PATH) -> str:
+    """A short hash of the head file ("none" without one), for caches of learned memories."""
+    if not path.exists():
+        return "none"
+    import hashlib
+
+    return hashlib.sha1(path.read_bytes()).hexdigest()[:12]
+
+
 def collect(scenes_per_household: int, seed: int, encoder, progress: Progress | None = None):
     """(embeddings (N, D), instance labels (N,)) of proposals matched to sim objects of the
     pre-training households."""

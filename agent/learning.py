@@ -358,12 +358,28 @@ class Propagated:
     iterations: int
 
 
-def propagate_labels(table, emb=None, config=None, views: bool = True, calibrate: bool = True):
+def propagation_embeddings(table, head: bool = True) -> np.ndarray:
+    """The node table's embeddings as propagation compares them: through the instance head
+    (`agent.head`) when one is trained for their encoder, else as stored."""
+    from agent.head import load_head, project
+
+    emb = np.asarray(table.embeddings(), dtype=np.float32)
+    if not head or len(table) == 0:
+        return emb
+    encoders = set(np.unique(table.encoder_ids).tolist())
+    weights = load_head(encoders.pop()) if len(encoders) == 1 else None
+    return project(emb, weights)
+
+
+def propagate_labels(
+    table, emb=None, config=None, views: bool = True, calibrate: bool = True, head: bool = True
+):
     """Propagate a node table's taught / view / corrected labels (Sec. III-C), in memory.
 
     `views=False` is PassivePGA: only the taught images seed it, the views stay out of the
     graph. Without a `config` the threshold is calibrated on the table itself
-    (`calibrated_threshold`); an object then gets at most one node per image.
+    (`calibrated_threshold`); an object then gets at most one node per image. Without `emb`
+    the nodes are compared through the instance head (`propagation_embeddings`).
     """
     from dataclasses import replace
 
@@ -382,7 +398,9 @@ def propagate_labels(table, emb=None, config=None, views: bool = True, calibrate
     active = views | (table.sources != "view")
     fixed = keep_fixed[active]
     labels = np.array([index[int(v)] if v >= 0 else -1 for v in out_l[active]])
-    emb = np.asarray(emb if emb is not None else table.embeddings(), dtype=np.float32)[active]
+    if emb is None:
+        emb = propagation_embeddings(table, head)
+    emb = np.asarray(emb, dtype=np.float32)[active]
     args = (emb, labels, fixed, table.is_initial[active] & fixed)
     if config is None:
         config = PropagationConfig()
@@ -401,13 +419,18 @@ def propagate_labels(table, emb=None, config=None, views: bool = True, calibrate
 
 
 def run_propagation(
-    memory, encoder_id: str, config=None, views: bool = True, calibrate: bool = True
+    memory,
+    encoder_id: str,
+    config=None,
+    views: bool = True,
+    calibrate: bool = True,
+    head: bool = True,
 ) -> PropagationStats:
     """`propagate_labels` over the memory's nodes, written back as "propagated" labels."""
     t0 = time.monotonic()
     table = memory.node_table(encoder_id=encoder_id)
     memory.clear_labels(source="propagated")
-    res = propagate_labels(table, None, config, views, calibrate)
+    res = propagate_labels(table, None, config, views, calibrate, head)
     prop = res.sources == "propagated"
     if prop.any():
         memory.set_labels(table.ids[prop], res.labels[prop], "propagated", res.confidence[prop])

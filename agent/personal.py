@@ -25,6 +25,9 @@ PERSONAL_SOURCES = ("taught", "view", "propagated", "corrected")
 VIEW_NEGATIVES = 5  # wrong answers added to a view image (it has only the held object)
 ABSENT_WEIGHT = 0.3  # tables with no node of the object: "not here" (propagation may miss some)
 ABSENT_PER_OBJECT = 20
+# At most this share of an object's weight on real tables (taught, propagated, corrected) is
+# "not here": with few appearances found, more would teach the model that it is never there.
+ABSENT_SHARE = 0.5
 DISTIL_TABLES = 60  # home tables the generic answers are distilled on
 DISTIL_PER_TABLE = 3
 SOURCE_WEIGHT = {"taught": 3.0, "view": 1.5, "corrected": 3.0, "propagated": 1.0}
@@ -162,7 +165,13 @@ def examples_from_labels(
         best = {img: float((frames[img][1].visual @ proto).max()) for img in tables}
         cut = float(np.median(list(best.values()))) if best else 0.0
         without = [img for img in tables if img not in has and best[img] < cut]
-        for img in rng.permutation(len(without))[:ABSENT_PER_OBJECT]:
+        on_tables = sum(
+            SOURCE_WEIGHT[str(sources[r])]
+            for r in mine
+            if len(frames[int(table.image_ids[r])][0]) > 1 and str(sources[r]) in SOURCE_WEIGHT
+        )
+        n_absent = min(ABSENT_PER_OBJECT, int(ABSENT_SHARE * on_tables / ABSENT_WEIGHT))
+        for img in rng.permutation(len(without))[:n_absent]:
             frame = frames[without[int(img)]][1]
             options = texts[oid]
             pending.append(

@@ -77,6 +77,11 @@ def load_script(path: str | Path) -> dict:
     for i, turn in enumerate(data["turns"]):
         if not isinstance(turn, dict) or not set(turn) <= TURN_KEYS:
             raise ScriptError(f"{path}: turn {i + 1} must use only {sorted(TURN_KEYS)}")
+        if "say" in turn and not isinstance(turn["say"], str):
+            raise ScriptError(
+                f"{path}: turn {i + 1}: `say` must be text — quote it (YAML reads "
+                f'{turn["say"]!r} as a {type(turn["say"]).__name__}, e.g. say: "no")'
+            )
         if set(turn.get("expect") or {}) - EXPECT_KEYS:
             raise ScriptError(f"{path}: turn {i + 1}: expect keys are {sorted(EXPECT_KEYS)}")
     return data
@@ -89,6 +94,7 @@ def cached_memory(
     (each shown once on a sparse table, then propagation and fine-tuning), copied from a
     cache so scripts do not redo the robot's work."""
     from agent.core import Agent, AgentConfig
+    from agent.head import head_fingerprint
     from agent.learning import remember, teach
     from agent.simproc import start_sim
     from memory import Memory
@@ -99,7 +105,8 @@ def cached_memory(
     config = config or AgentConfig()
     taught = taught or []
     key = json.dumps(
-        [household, n, seed, taught, config.views, config.finetune_epochs, encoder.encoder_id, 2]
+        [household, n, seed, taught, config.views, config.finetune_epochs, encoder.encoder_id]
+        + [head_fingerprint(), 3]
     )
     src = CACHE / f"{household}-{n}-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
     if not (src / ".complete").exists():
@@ -199,7 +206,6 @@ def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
     else:
         before = {o["name"]: o["pos"] for o in robot.sim_objects()}
         text = turn.get("say", "")
-        text = text if isinstance(text, str) else str(text)
         svc.dialogue.last_grounded = None
         timer = None
         if "stop_after" in turn:  # the person says "stop" while the arm is moving

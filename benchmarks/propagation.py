@@ -20,7 +20,7 @@ from benchmarks import results
 from benchmarks.cli import command_line
 
 
-def score_home(home, views: bool, threshold: float | None) -> dict[str, float]:
+def score_home(home, views: bool, threshold: float | None, head: bool = True) -> dict[str, float]:
     from agent.learning import run_propagation
     from benchmarks.home import true_labels
     from memory import Memory
@@ -29,7 +29,9 @@ def score_home(home, views: bool, threshold: float | None) -> dict[str, float]:
     cfg = PropagationConfig(threshold=threshold) if threshold is not None else None
     with Memory.open(home.memory_dir) as mem:
         t0 = time.monotonic()
-        stats = run_propagation(mem, home.encoder_id, cfg, views=views, calibrate=threshold is None)
+        stats = run_propagation(
+            mem, home.encoder_id, cfg, views=views, calibrate=threshold is None, head=head
+        )
         seconds = time.monotonic() - t0
         table = mem.node_table(encoder_id=home.encoder_id)
         truth, is_object = true_labels(home, table)
@@ -62,10 +64,11 @@ def main(argv: Sequence[str]) -> int:
     home = build_home(args.household, n=args.n, seed=args.seed)
     pga = score_home(home, views=True, threshold=args.threshold)
     passive = score_home(home, views=False, threshold=args.threshold)
+    raw = score_home(home, views=True, threshold=args.threshold, head=False)
     sizes = tuple(int(s) for s in args.scale.split(",") if s)
     scale = scale_benchmark(sizes=sizes, seed=args.seed) if sizes else {}
     metrics: dict[str, float] = {}
-    for name, m in (("pga", pga), ("passive", passive)):
+    for name, m in (("pga", pga), ("passive", passive), ("pga_no_head", raw)):
         for k, v in m.items():
             metrics[f"{name}_{k}"] = round(v, 4) if isinstance(v, float) else v
     for k, v in scale.items():
@@ -90,11 +93,13 @@ def main(argv: Sequence[str]) -> int:
         "propagated labels that name the object the box really shows; invalid = propagated "
         "labels on boxes that are not one object (background, merged, part), as a fraction of "
         "propagated labels. The paper reports 79.4 % accuracy and 0.07 % invalid for PGA, 64.5 % "
-        "and 83.7 % for PassivePGA. Scale: synthetic embeddings, "
+        "and 83.7 % for PassivePGA. pga_no_head: PGA on the stored embeddings without the "
+        "instance head (`agent/head.py`). Scale: synthetic embeddings, "
         "see `benchmarks/propagation_scale.py` (dimension per size is in the JSON)."
     )
     res = results.BenchResult("propagation", args.seed, metrics, targets, notes,
-                              details={"pga": pga, "passive": passive, "scale": scale})  # fmt: skip
+                              details={"pga": pga, "passive": passive, "pga_no_head": raw,
+                                       "scale": scale})  # fmt: skip
     path = results.write(res, command_line("propagation", argv))
     for k, v in metrics.items():
         print(f"{k:>40}: {v}")

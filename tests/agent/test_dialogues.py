@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from agent.script import load_script, run_script
+from agent.script import ScriptError, load_script, run_script
 
 SCRIPTS = sorted((Path(__file__).parents[1] / "dialogues").glob("*.yaml"))
 
@@ -15,6 +15,14 @@ def test_there_are_enough_scripts() -> None:
     assert len(SCRIPTS) >= 20
     for path in SCRIPTS:
         load_script(path)  # every file is a valid script
+
+
+def test_an_unquoted_yes_or_no_is_refused(tmp_path: Path) -> None:
+    # YAML reads a bare `no` as False: the agent would hear "False".
+    script = tmp_path / "bad.yaml"
+    script.write_text("turns:\n  - say: no\n")
+    with pytest.raises(ScriptError, match="quote it"):
+        load_script(script)
 
 
 @pytest.mark.slow

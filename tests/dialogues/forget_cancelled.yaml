@@ -12,7 +12,7 @@ taught:
 turns:
   - say: delete my coffee mug
     expect: {reply: "Forget your coffee mug"}
-  - say: no
+  - say: "no"
     expect: {reply: "keep your coffee mug"}
   - say: what do you know?
     expect: {reply: "coffee mug"}

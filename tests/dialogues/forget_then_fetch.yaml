@@ -12,7 +12,7 @@ taught:
 turns:
   - say: forget my coffee mug
     expect: {intent: forget, reply: "Forget your coffee mug"}
-  - say: yes
+  - say: "yes"
     expect: {reply: "forgotten your coffee mug"}
   - arrange: {kind: heterogeneous, seed: 29, include: [mug_03]}
   - say: bring me my coffee mug
