@@ -10,8 +10,12 @@ taught:
   - {owner: Sam, name: vitamins, instance: pill_bottle_02, paraphrases: [daily vitamins]}
   - {owner: Sam, name: phone, instance: phone_02, paraphrases: [mobile]}
 turns:
-  - arrange: {kind: heterogeneous, seed: 27, include: [pill_bottle_03]}
+  - arrange: sparse
+  - show: pill_bottle_01
+  - say: this is my allergy pills
+    expect: {intent: teach, reply: "Got it .* allergy pills"}
+  - arrange: {kind: heterogeneous, seed: 27, include: [pill_bottle_03, pill_bottle_01]}
   - say: bring me my pills
-    expect: {reply: "(Do you mean|sleeping pills)"}
+    expect: {reply: "Do you mean .*(sleeping pills|allergy pills)", held: none}
   - say: the sleeping pills
     expect: {held: pill_bottle_03}
