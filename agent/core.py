@@ -21,6 +21,13 @@ from agent.events import EventBus, ImageShown, MemoryChanged, Motion, Progress
 
 log = logging.getLogger(__name__)
 
+MOVED_RADIUS = 0.03  # [m] a grounded object further than this from where it was has moved
+SAFE_RELEASE = 0.25  # [m] TCP height over the tray when putting down what a restart found held
+LOST_ROBOT = (
+    "I've lost contact with the robot, so I stopped. I'll move the arm home when it's back."
+)
+ROBOT_BACK = "The robot is back."
+
 
 @dataclass
 class AgentConfig:
@@ -59,6 +66,11 @@ class Agent:
         self._grasper = None
         self._stop = threading.Event()
         self.turn = 0
+        self.robot_lost: str | None = None  # why the robot went away (None: it is there)
+        self._needs_recovery = False  # the robot came back: home the arm before using it
+        watch = getattr(robot, "on_liveliness", None)
+        if watch is not None:
+            watch(self._on_robot_liveliness)
 
     # -- resources ---------------------------------------------------------------------------
     @property
@@ -126,11 +138,89 @@ class Agent:
     def stopping(self) -> bool:
         return self._stop.is_set()
 
+    # -- the robot's health ------------------------------------------------------------------
+    def _on_robot_liveliness(self, alive: bool) -> None:
+        """The robot node's liveliness token came or went (a Zenoh callback thread)."""
+        from agent.events import Reply
+
+        if not alive and self.robot_lost is None:
+            self.robot_lost = "the robot node stopped answering"
+            self._needs_recovery = True
+            log.warning("robot node lost")
+            self.bus.publish(Motion("fault", self.robot_lost, turn=self.turn))
+            self.bus.publish(Reply(LOST_ROBOT, turn=self.turn))
+        elif alive and self.robot_lost is not None:
+            self.robot_lost = None
+            log.info("robot node back")
+            self.bus.publish(Reply(ROBOT_BACK, turn=self.turn))
+
+    def ensure_robot(self) -> str | None:
+        """Before using the robot: fail clearly while it is away; once it is back after a
+        fault, stop it and bring the arm home first. Returns what was done (for the person)."""
+        from skills.robot import RobotUnavailable
+
+        if self.robot_lost is not None or not getattr(self.robot, "alive", True):
+            raise RobotUnavailable(
+                "I've lost contact with the robot — is it switched on? I'll carry on when it's back"
+            )
+        if not self._needs_recovery:
+            return None
+        said = self.safe_pose()
+        self._needs_recovery = False
+        return said
+
+    def safe_pose(self) -> str | None:
+        """Stop the arm, put down anything it holds on the handover tray, and go home (after
+        a restart or a robot fault: the arm may be anywhere). Returns a sentence for the
+        person when something was in the gripper; raises RobotError if the robot fails."""
+        from skills.grasp import HANDOVER_HEIGHT, _tool_rotation
+        from skills.kinematics import UnreachableError
+        from skills.robot import MotionStopped
+
+        robot, grasper = self.robot, self.grasper
+        robot.stop()
+        said = None
+        state = robot.state()
+        if state.holding:
+            tray = np.array([*grasper.handover[:2], grasper.table_z + SAFE_RELEASE])
+            rot = _tool_rotation(state)
+            try:
+                grasper.move_to(tray, rot, free_yaw=True)
+                low = tray - np.array([0.0, 0.0, SAFE_RELEASE - 2 * HANDOVER_HEIGHT])
+                try:
+                    grasper.line_to(low, _tool_rotation(robot.state()))
+                except (UnreachableError, MotionStopped) as exc:  # something tall held
+                    log.info("could not lower over the tray: %s", exc)
+                robot.open_gripper()
+                said = "I was holding something when I started, so I put it on the tray."
+            except (UnreachableError, MotionStopped) as exc:
+                log.warning("could not reach the tray with the held object: %s", exc)
+                said = "I'm holding something I couldn't put down — please take it from me."
+        try:
+            grasper.go_home()
+        except UnreachableError as exc:
+            log.warning("no checked path home (%s); moving home directly", exc)
+            from skills.motion import plan_joint_move
+
+            robot.execute(plan_joint_move(grasper._q(), grasper.home, grasper.kin.limits))
+        self.bus.publish(Motion("idle", "arm home", turn=self.turn))
+        return said
+
     # -- perception --------------------------------------------------------------------------
     def observe(self):
         from agent.learning import observe
 
+        self.ensure_robot()
         return observe(self.robot, self.encoder)
+
+    def still_there(self, obs, index: int) -> bool:
+        """Whether proposal `index` of `obs` still stands where it was (a fresh frame, no
+        embeddings): the person may have moved it since it was grounded."""
+        from skills.proposals import propose
+
+        was = np.asarray(obs.proposals[index].centroid[:2], dtype=float)
+        now = [np.asarray(p.centroid[:2], dtype=float) for p in propose(self.robot.camera())]
+        return any(float(np.linalg.norm(c - was)) < MOVED_RADIUS for c in now)
 
     def show_image(self, obs, boxes: list[tuple[int, str]], caption: str = "") -> None:
         """Publish the frame with the given proposals boxed and labelled."""
@@ -175,7 +265,9 @@ class Agent:
     ):
         """Pick proposal `index` and hand it over (or put it back). Returns the PickResult."""
         from agent.events import GraspResult
+        from skills.grasp import GraspError
 
+        self.ensure_robot()
         self.bus.publish(Motion("moving", f"fetching {name}", turn=self.turn))
         prop = obs.proposals[index]
         try:
@@ -191,32 +283,61 @@ class Agent:
         self.bus.publish(GraspResult(True, name, attempts=result.attempts, turn=self.turn))
         if progress:
             progress(0.7, "bringing it over")
-        if self.config.hand_over:
-            self.grasper.hand_over(result)
-        else:
-            self.grasper.put_down(result)
-            self.grasper.go_home()
+        try:
+            if self.config.hand_over:
+                self.grasper.hand_over(result)
+            else:
+                self.grasper.put_down(result)
+                self.grasper.go_home()
+        except GraspError as exc:  # dropped on the way: open, go home, say so
+            self.bus.publish(GraspResult(False, name, str(exc), turn=self.turn))
+            self._home_after_drop()
+            raise
         self.bus.publish(Motion("idle", "", turn=self.turn))
         return result
+
+    def _home_after_drop(self) -> None:
+        from skills.kinematics import UnreachableError
+        from skills.robot import RobotError
+
+        try:
+            self.robot.open_gripper()
+            self.grasper.go_home()
+        except (RobotError, UnreachableError) as exc:
+            log.warning("could not go home after dropping: %s", exc)
 
     def teach(self, owner: str, name: str, target_box=None, progress=None):
         from agent.learning import teach
 
+        self.ensure_robot()
         self.bus.publish(Motion("moving", f"looking at your {name}", turn=self.turn))
-        result = teach(
-            self.robot,
-            self.memory,
-            self.encoder,
-            owner,
-            name,
-            target_box=target_box,
-            n_views=self.config.views,
-            progress=progress,
-            should_stop=lambda: self.stopping,
-        )
+        before = {t.id for t in self.memory.unfinished_teaches()}
+        try:
+            result = teach(
+                self.robot,
+                self.memory,
+                self.encoder,
+                owner,
+                name,
+                target_box=target_box,
+                n_views=self.config.views,
+                progress=progress,
+                should_stop=lambda: self.stopping,
+            )
+        except BaseException:
+            self.rollback_new_teaches(before)
+            raise
         self.bus.publish(Motion("idle", "", turn=self.turn))
         self.bus.publish(MemoryChanged("taught", result.object_id, owner, name, turn=self.turn))
         return result
+
+    def rollback_new_teaches(self, before: set[int]) -> None:
+        """Undo the teaches begun since `before` (a failed or stopped teach leaves nothing
+        half-learned behind)."""
+        for t in self.memory.unfinished_teaches():
+            if t.id not in before:
+                self.memory.rollback_teach(t.id)
+                self.bus.publish(MemoryChanged("rolled_back", t.object_id or 0, turn=self.turn))
 
     def relearn(self, progress=None) -> dict[int, int]:
         """Propagate over the memory and fine-tune the personal grounder. Returns, per object,

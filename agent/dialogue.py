@@ -93,10 +93,31 @@ class DialogueManager:
             self.last_intent = intent
             if intent is None:
                 return self._say([failure])
-            return self._say(self._dispatch(intent))
+            try:
+                lines = self._dispatch(intent)
+            except Exception as exc:  # noqa: BLE001 - a failed turn is said, never raised
+                lines = self._failed(intent, exc)
+            return self._say(lines)
         finally:
             self._lock.release()
             self._status()
+
+    def _failed(self, intent, exc: Exception) -> list[str]:
+        """The reply to a turn that raised: what went wrong, in a sentence."""
+        from skills.errors import PgaError
+        from skills.robot import RobotUnavailable
+
+        self.pending = None
+        self.state = State.IDLE
+        if isinstance(exc, RobotUnavailable):
+            return [f"I can't do that now: {exc}."]
+        if isinstance(exc, PgaError):
+            return [f"Sorry, that didn't work: {exc}."]
+        log.exception("turn %r failed", str(getattr(intent, "text", ""))[:80])
+        return [
+            f"Sorry, something went wrong ({exc.__class__.__name__}); "
+            "nothing was changed — please try again."
+        ]
 
     def stop(self) -> None:
         """Halt the arm now (any thread)."""
@@ -389,32 +410,54 @@ class DialogueManager:
     def _do_fetch(self, obs, object_id, index, runner, whose, name) -> list[str]:
         from skills.grasp import GraspError
         from skills.kinematics import UnreachableError
-        from skills.robot import MotionStopped, RobotError
+        from skills.robot import MotionStopped, RobotError, RobotUnavailable
 
         self.agent.show_image(obs, [(index, f"{whose} {name}")], f"fetching {whose} {name}")
         self.last = LastAnswer(obs, object_id, index, runner if runner is not None else -1, "fetch")
         self.last_grounded = name
+        said: list[str] = []
         with self._busy("fetch"):
             try:
+                if not self.agent.still_there(obs, index):  # moved since it was grounded
+                    obs = self.agent.observe()
+                    index, runner, _g = self._ground(obs, object_id)
+                    if index is None:
+                        self.agent.show_image(obs, [], f"no {name} here")
+                        return [
+                            f"{whose.capitalize()} {name} isn't where I saw it any more, "
+                            "and I can't see it on the table now."
+                        ]
+                    c = obs.proposals[index].centroid
+                    said.append(f"{whose.capitalize()} {name} moved — I found it again "
+                                f"{place_words(c[0], c[1])}.")  # fmt: skip
+                    self.agent.show_image(obs, [(index, f"{whose} {name}")], "it moved")
+                    self.last = LastAnswer(obs, object_id, index, -1 if runner is None else runner,
+                                           "fetch")  # fmt: skip
                 self.agent.fetch(obs, index, name, progress=self._progress("fetch"))
             except MotionStopped as exc:
                 if "stopped by request" in str(exc) or self.agent.stopping:
-                    return ["Stopped."]
-                return [f"I had to stop: {exc}. The arm is holding still."]
+                    return [*said, "Stopped."]
+                return [*said, f"I had to stop: {exc}. The arm is holding still."]
             except GraspError as exc:
-                return [f"I couldn't pick up {whose} {name}: {exc}."]
+                if exc.reason == "dropped":
+                    return [*said, f"I dropped {whose} {name}: {exc}. I've moved the arm home "
+                            "— ask me again and I'll look for it."]  # fmt: skip
+                return [*said, f"I couldn't pick up {whose} {name}: {exc}."]
             except UnreachableError as exc:
-                return [f"I can't reach {whose} {name}: {exc}."]
+                return [*said, f"I can't reach {whose} {name}: {exc}."]
+            except RobotUnavailable as exc:
+                return [*said, f"I lost the robot while fetching {whose} {name} ({exc}). "
+                        "I'll move the arm home when it's back."]  # fmt: skip
             except RobotError as exc:
-                return [f"The robot isn't responding ({exc})."]
+                return [*said, f"The robot isn't responding ({exc})."]
         where = "on the tray for you" if self.agent.config.hand_over else "back in its place"
-        return [f"Here's {whose} {name} — I put it {where}."]
+        return [*said, f"Here's {whose} {name} — I put it {where}."]
 
     # -- teach -------------------------------------------------------------------------------
     def _on_teach(self, intent) -> list[str]:
         from agent.learning import TeachError
         from skills.grasp import GraspError
-        from skills.robot import MotionStopped, RobotError
+        from skills.robot import MotionStopped, RobotError, RobotUnavailable
 
         owner = intent.owner or self.speaker
         name = (intent.object_phrase or "").strip()
@@ -431,6 +474,7 @@ class DialogueManager:
             target_box = obs.proposals[g.best].box
             agent.show_image(obs, [(g.best, name)], general)
         whose = owner_phrase(owner, self.speaker)
+        before = {t.id for t in agent.memory.unfinished_teaches()}
         with self._busy("teach"):
             try:
                 result = agent.teach(owner, name, target_box, progress=self._progress("capture"))
@@ -441,8 +485,14 @@ class DialogueManager:
                 return [str(exc)]
             except MotionStopped:
                 return ["Stopped. I didn't finish learning it — show it to me again when ready."]
+            except RobotUnavailable as exc:
+                return [f"I lost the robot while learning {whose} {name} ({exc}), so I didn't "
+                        "learn it. I'll move the arm home when it's back."]  # fmt: skip
             except (GraspError, RobotError) as exc:
                 return [f"I couldn't look at it closely: {exc}. Try putting it down again."]
+            except BaseException:  # learning failed after the capture: undo the teach
+                agent.rollback_new_teaches(before)
+                raise
         tail = ""
         if tables < 400:
             tail = (

@@ -70,7 +70,7 @@ class Motion(Event):
     """The arm started or stopped moving."""
 
     kind: ClassVar[str] = "motion"
-    state: str  # "moving" | "stopped" | "idle"
+    state: str  # "moving" | "stopped" | "idle" | "fault"
     what: str = ""
 
 
@@ -88,7 +88,8 @@ class MemoryChanged(Event):
     """The memory graph changed: an object taught, forgotten, renamed, corrected, …"""
 
     kind: ClassVar[str] = "memory"
-    change: str  # "taught" | "forgot" | "renamed" | "corrected" | "propagated" | "model"
+    # "taught" | "forgot" | "renamed" | "corrected" | "propagated" | "model" | "rolled_back"
+    change: str
     object_id: int = 0
     owner: str = ""
     name: str = ""

@@ -79,6 +79,7 @@ class AgentService:
         speaker = cfg.speaker or self._default_speaker()
         self.dialogue = DialogueManager(self.agent, speaker)
         self._recover_interrupted_teaches()
+        self._safe_pose()
         if cfg.reminiscence > self.agent.reminiscence_size():
             self._bg = threading.Thread(target=self._collect, name="pga-reminiscence", daemon=True)
             self._bg.start()
@@ -123,6 +124,22 @@ class AgentService:
             self.dialogue.notices.append(
                 f"I was interrupted while learning your {name} — show it to me again?"
             )
+
+    def _safe_pose(self) -> None:
+        """The arm may be anywhere after a crash (a robot outlives its agent): stop it, put
+        down what it holds, go home. If the robot cannot, that is done before its next use."""
+        from skills.kinematics import UnreachableError
+        from skills.robot import RobotError
+
+        assert self.agent is not None and self.dialogue is not None
+        try:
+            said = self.agent.safe_pose()
+        except (RobotError, UnreachableError) as exc:
+            log.warning("could not bring the arm home on start: %s", exc)
+            self.agent._needs_recovery = True
+            return
+        if said:
+            self.dialogue.notices.append(said)
 
     # -- turns -------------------------------------------------------------------------------
     def say(self, text: str, speaker: str | None = None):

@@ -2,10 +2,14 @@
 
 The object is known only from its points in one RGB-D frame (`skills.proposals`): no sim
 truth. From the points: the footprint's principal axes (PCA in the table plane), the extents
-along them and the height give grasp candidates; each is tried in turn through IK (mink) and
-time-optimal motion (ruckig), and a pick is verified twice — the gripper must report
-something between its pads, and after the lift the depth camera must no longer see the
-object standing where it was.
+along them and the height give grasp candidates — top-down grasps across the narrow side, at
+the centre and shifted along the object, turned a little, opened wide or snug — each sized by
+the object's own points in the pads' lane and checked against the neighbours' points in the
+fingers' path. The clear ones are tried best first through IK (mink) and time-optimal motion
+(ruckig). The arm must arrive at the grasp (fingers blocked on the way: no closing), and a
+pick is verified twice — the gripper must report something between its pads, and after the
+lift the depth camera must no longer see the object standing where it was. A retry looks
+again (the first try may have pushed the object) and takes a genuinely different grasp.
 """
 
 from __future__ import annotations
@@ -30,9 +34,12 @@ MIN_GRIP_WIDTH = 0.004  # [m] narrower than this is nothing (a closed gripper's 
 PAD_BELOW_TCP = 0.025  # [m] pads reach this far past the TCP (world/assets/gen3_lite.xml)
 PAD_ABOVE_TCP = 0.020  # [m] and start this far before it
 GRIPPER_BODY = 0.058  # [m] TCP to the gripper body's face: the body must stay above the object
-TABLE_CLEARANCE = 0.0025  # [m] fingertips stay this far above the table at a grasp ...
+# [m] fingertips stay this far above the table at a grasp: flat objects (4 mm key fobs,
+# 9 mm phones) need the pads as low as they go; the arm tracks to well under 1 mm here ...
+TABLE_CLEARANCE = 0.0015
 IK_TABLE_MARGIN = 0.001  # [m] ... and IK keeps every gripper geom this far from it
-GRASP_DEPTH = 0.03  # [m] how far below the object's top the TCP goes (tall objects)
+BODY_CLEARANCE = 0.012  # [m] the gripper body stays this far above the object's top: on tall
+# objects the TCP goes as deep as that allows, so the pads hold the body, not a bottle's cap
 APPROACH = 0.10  # [m] pre-grasp distance above the grasp pose (top grasps)
 SIDE_APPROACH = 0.06  # [m] ... and before it (side grasps: the arm cannot fold closer)
 SAFE_HEIGHT = 0.30  # [m] TCP height above the table for joint moves over the objects
@@ -43,13 +50,28 @@ VERIFY_BAND = 0.015  # [m] depth points below LIFT - this over the footprint mea
 VERIFY_LOW = 0.015  # [m] ... and above this: 5 sigma of D435-like noise at 1 m (2.8 mm)
 VERIFY_MIN_HEIGHT = 0.02  # [m] flatter objects are verified by the gripper alone
 VERIFY_MAX_FRACTION = 0.25  # more of the footprint than this still occupied: not lifted
+BLOCKED_TOLERANCE = 0.008  # [m] the TCP this far from the grasp pose: the fingers were blocked
 MIN_POINTS = 30  # fewer object points than this is not enough to plan a grasp
 TOP_BAND = 0.01  # [m] points this close to an object's top locate its centre
 PRESHAPE_MARGIN = 0.024  # [m] the pads open this much wider than the object (12 mm a side)
+SNUG_MARGIN = 0.012  # [m] ... or only this much (6 mm a side) to fit between neighbours
 PAD_THICKNESS = 0.010  # [m] and are this thick (world/assets/gen3_lite.xml)
 PAD_HALF_WIDTH = 0.011  # [m] half their width across the closing direction
-BODY_HALF = (0.033, 0.045)  # [m] gripper body half sizes (x, y) in the tool frame
+# [m] gripper body half sizes (x, y) in the tool frame (x: the closing direction; the MJCF's
+# box is 0.033 x 0.045 in the gripper frame, which is turned 90 degrees from the tool frame)
+BODY_HALF = (0.045, 0.033)
 COLLISION_POINTS = 12  # more neighbour points than this in the fingers' path: a collision
+PATH_MARGIN = 0.005  # [m] the fingers' path is widened by this (depth noise, hidden sides)
+LANE_MARGIN = 0.005  # [m] the object's points this far beside the pads count for the width
+MIN_LANE_POINTS = 15  # fewer of the object's points in the pads' lane: nothing to hold there
+SHIFT_STEP = 0.02  # [m] grasps shifted along the object by multiples of this ...
+MAX_SHIFT = 0.06  # [m] ... up to this ...
+MAX_SHIFT_FRACTION = 0.3  # ... and this fraction of its length (the centre of mass)
+YAW_OFFSETS = (0.0, 0.26, -0.26, 0.52, -0.52)  # [rad] grasps turned from across the object
+MAX_IK_CHECKS = 8  # candidates checked for reach per attempt, best first
+RELOCATE_RADIUS = 0.06  # [m] after a failed try, the object is looked for this far around
+SAME_PLACE = 0.012  # [m] grasps closer than this (and SAME_YAW) are the same grasp
+SAME_YAW = 0.17  # [rad]
 # Published pad gap [m] at right_finger_bottom_joint q [rad] (shared/ref/gen3_lite.md).
 _GAP_Q = np.array([0.0, 0.106, 0.212, 0.319, 0.425, 0.531, 0.637, 0.744, 0.78])
 _GAP_M = np.array([111.6, 100.6, 89.0, 76.6, 64.1, 51.7, 34.2, 9.0, 0.0]) / 1000.0
@@ -73,6 +95,9 @@ class ObjectGeometry:
     width: float  # [m] extent along the minor axis
     height: float  # [m] top above the table
     footprint: np.ndarray = field(repr=False)  # (N, 2) points of the footprint [m]
+    # (N, 3) the object's points above the table [m] (world frame)
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+    top: float = 0.0  # [m] highest point above the table (robust), for the gripper body
 
     @classmethod
     def from_points(cls, points: np.ndarray, table_z: float = 0.0) -> ObjectGeometry:
@@ -111,6 +136,8 @@ class ObjectGeometry:
             width=float(c1 - c0),
             height=height,
             footprint=xy,
+            points=pts,
+            top=max(height, float(np.percentile(pts[:, 2], 99.5) - table_z)),
         )
 
 
@@ -125,37 +152,117 @@ class GraspPlan:
     width: float  # [m] object width between the pads
     lift_height: float  # [m] height of the object's bottom above the table, in the grasp
     approach_distance: float = 0.10  # [m] pre-grasp distance before the grasp pose
+    margin: float = PRESHAPE_MARGIN  # [m] the pads open this much wider than `width`
+    cost: float = 0.0  # lower is better: off-centre, turned, snug, in a neighbour's way
+
+    @property
+    def opening(self) -> float:
+        """[m] the pre-shaped gap between the pads on the way down."""
+        return min(self.width + self.margin, _GAP_M[0])
 
     @property
     def pregrasp(self) -> np.ndarray:
         return self.position - self.approach * self.approach_distance
 
 
-def grasp_candidates(geom: ObjectGeometry, table_z: float = 0.0) -> list[GraspPlan]:
-    """Grasps in the order to try them: top-down across the narrow side first."""
+def grasp_tcp_height(geom: ObjectGeometry, table_z: float = 0.0) -> float:
+    """TCP height [m] of a top-down grasp on `geom`.
+
+    As deep as the gripper body allows (its face `BODY_CLEARANCE` above the object's top), so
+    the pads hold as much of the object as they can, and never lower than the fingertips'
+    `TABLE_CLEARANCE` above the table: flat objects are held by their lowest millimetres.
+    """
+    lowest = table_z + TABLE_CLEARANCE + PAD_BELOW_TCP
+    deepest = table_z + geom.top - GRIPPER_BODY + BODY_CLEARANCE
+    return max(lowest, deepest)
+
+
+def _top_grasp(
+    geom: ObjectGeometry,
+    center: np.ndarray,
+    yaw: float,
+    tcp_z: float,
+    margin: float,
+    table_z: float,
+) -> GraspPlan | None:
+    """A top grasp closing along `yaw` about `center`, sized by the object's points in the
+    pads' lane; None where the lane holds too little of the object or it is too wide."""
+    close = np.array([math.cos(yaw), math.sin(yaw)])
+    lane = np.array([-close[1], close[0]])
+    pts = geom.points
+    if len(pts) == 0:  # no points kept (built by hand): the footprint extents
+        width = geom.width if abs(math.sin(yaw - geom.yaw)) > 0.7 else geom.length
+        offset = 0.0
+    else:
+        pad_bottom = tcp_z - PAD_BELOW_TCP
+        rel = pts[:, :2] - center
+        a, b = rel @ close, rel @ lane
+        sel = (np.abs(b) <= PAD_HALF_WIDTH + LANE_MARGIN) & (pts[:, 2] > pad_bottom + 0.001)
+        if sel.sum() < MIN_LANE_POINTS:
+            return None
+        lo, hi = np.percentile(a[sel], [1, 99])
+        width, offset = float(hi - lo), float(hi + lo) / 2
+    if not MIN_GRIP_WIDTH <= width <= MAX_GRIP_WIDTH:
+        return None
+    at = center + close * offset
+    return GraspPlan(
+        "top",
+        np.array([at[0], at[1], tcp_z]),
+        top_down_rotation(_wrap(yaw)),
+        np.array([0.0, 0.0, -1.0]),
+        width,
+        0.0,
+        margin=min(margin, max(_GAP_M[0] - width, 0.0)),
+    )
+
+
+def grasp_candidates(
+    geom: ObjectGeometry, table_z: float = 0.0, obstacles: np.ndarray | None = None
+) -> list[GraspPlan]:
+    """Grasps in the order to try them: clear of the neighbours' points (`obstacles`, world
+    frame) first, then top-down across the narrow side at the centre, then shifted along the
+    object, turned, snug, across the long side; side grasps last.
+
+    Each top grasp comes twice, turned by half a turn (the same pads, another wrist pose).
+    """
     plans: list[GraspPlan] = []
     cx, cy = geom.center
-    tcp_z = max(
-        table_z + TABLE_CLEARANCE + PAD_BELOW_TCP,  # fingertips above the table
-        table_z + geom.height - GRASP_DEPTH,  # deep enough on tall objects
-        table_z + geom.height - GRIPPER_BODY + 0.01,  # the gripper body stays above the top
-    )
-    tcp_z = min(tcp_z, table_z + geom.height - 0.004 + PAD_BELOW_TCP)
-    down = np.array([0.0, 0.0, 1.0])
-    # The pads close along the tool x axis: put it across the object (the minor axis).
-    for width, yaw in ((geom.width, geom.yaw + math.pi / 2), (geom.length, geom.yaw)):
-        if MIN_GRIP_WIDTH <= width <= MAX_GRIP_WIDTH:
-            for y in (yaw, yaw + math.pi):
-                plans.append(
-                    GraspPlan(
-                        "top",
-                        np.array([cx, cy, tcp_z]),
-                        top_down_rotation(_wrap(y)),
-                        -down,
-                        width,
-                        0.0,
-                    )
-                )
+    c = np.array([cx, cy])
+    tcp_z = grasp_tcp_height(geom, table_z)
+    major = np.array([math.cos(geom.yaw), math.sin(geom.yaw)])
+    minor = np.array([-major[1], major[0]])
+    reach = min(MAX_SHIFT, MAX_SHIFT_FRACTION * geom.length)
+    n_shift = int(reach / SHIFT_STEP + 1e-9)
+    shifts = [0.0] + [k * SHIFT_STEP * s for k in range(1, n_shift + 1) for s in (1, -1)]
+    obst = _near(obstacles, c, 0.2) if obstacles is not None else np.zeros((0, 3))
+    # The pads close along the tool x axis: across the object (the minor axis) first.
+    for axis_cost, base, along, shift_list in (
+        (0.0, geom.yaw + math.pi / 2, major, shifts),
+        (2.0, geom.yaw, minor, [0.0]),
+    ):
+        for dyaw in YAW_OFFSETS:
+            for shift in shift_list:
+                for margin, margin_cost in ((PRESHAPE_MARGIN, 0.0), (SNUG_MARGIN, 0.4)):
+                    plan = _top_grasp(geom, c + along * shift, base + dyaw, tcp_z, margin, table_z)
+                    if plan is None:
+                        continue
+                    cost = axis_cost + margin_cost + abs(shift) / SHIFT_STEP * 0.5
+                    cost += abs(dyaw) / YAW_OFFSETS[1] * 0.4
+                    # The object's own points count too: a pad must not land on it either
+                    # (an object wider than its lane says, or two objects seen as one).
+                    hits = finger_collisions(plan, obst) + finger_collisions(plan, geom.points)
+                    if hits > COLLISION_POINTS:
+                        cost += 100.0 + hits / 1000.0
+                    for flip in (0.0, math.pi):
+                        yaw = math.atan2(plan.rotation[1, 0], plan.rotation[0, 0]) + flip
+                        plans.append(
+                            GraspPlan(
+                                "top", plan.position, top_down_rotation(_wrap(yaw)),
+                                plan.approach, plan.width, 0.0, margin=plan.margin,
+                                cost=cost + flip * 1e-3,
+                            )
+                        )  # fmt: skip
+    plans.sort(key=lambda p: p.cost)
     # Side grasp: from the arm's side, tool horizontal, pads across the object's width seen
     # along the approach; useful for tall objects far out where top-down is out of reach.
     if geom.height > 0.06:
@@ -175,11 +282,29 @@ def grasp_candidates(geom: ObjectGeometry, table_z: float = 0.0) -> list[GraspPl
                 across,
                 0.0,
                 approach_distance=SIDE_APPROACH,
+                cost=1000.0,
             )
             # After the top grasps: from the side the arm needs low elbow poses whose joint
             # paths often come too close to the table (measured on the bottles).
             plans.append(side)
     return plans
+
+
+def same_grasp(a: GraspPlan, b: GraspPlan) -> bool:
+    """Whether two grasps put the pads in the same place (half a turn apart counts)."""
+    if a.kind != b.kind:
+        return False
+    if float(np.hypot(*(a.position[:2] - b.position[:2]))) > SAME_PLACE:
+        return False
+    ya = math.atan2(a.rotation[1, 0], a.rotation[0, 0])
+    yb = math.atan2(b.rotation[1, 0], b.rotation[0, 0])
+    d = abs(_wrap(ya - yb))
+    return min(d, math.pi - d) < SAME_YAW
+
+
+def _near(points: np.ndarray, xy: np.ndarray, radius: float) -> np.ndarray:
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    return pts[np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) < radius]
 
 
 def side_rotation(radial: float) -> np.ndarray:
@@ -215,29 +340,43 @@ def obstacle_points(
     return pts[~near_own]
 
 
-def finger_collisions(plan: GraspPlan, obstacles: np.ndarray) -> int:
+def finger_collisions(plan: GraspPlan, obstacles: np.ndarray, table_z: float = 0.0) -> int:
     """Obstacle points in the path of the pre-shaped fingers and the gripper body.
 
-    In the tool frame (z out of the gripper, x the closing direction): both pads from the
-    pre-grasp down to the grasp, and the gripper body above the grasp.
+    Seen from above (tool frame: z out of the gripper, x the closing direction): a point
+    above the pads' bottom within the pads' footprint, or above the gripper body's face within
+    its footprint, is in the way — what stands on the table fills the column below what the
+    camera sees of it. Footprints are widened by `PATH_MARGIN`; points higher than the arm's
+    safe travel height are not on the table.
     """
     if len(obstacles) == 0:
         return 0
+    obstacles = np.asarray(obstacles, dtype=float)
+    obstacles = obstacles[obstacles[:, 2] < table_z + SAFE_HEIGHT]
     local = (obstacles - plan.position) @ plan.rotation
     x, y, z = local[:, 0], local[:, 1], local[:, 2]
-    inner = (plan.width + PRESHAPE_MARGIN) / 2
+    if plan.kind != "top":  # side grasps: the old box test along the approach
+        inner = plan.opening / 2
+        pads = (
+            (np.abs(x) >= inner - 0.002)
+            & (np.abs(x) <= inner + PAD_THICKNESS + 0.003)
+            & (np.abs(y) <= PAD_HALF_WIDTH + 0.003)
+            & (z >= -(PAD_ABOVE_TCP + APPROACH))
+            & (z <= PAD_BELOW_TCP + 0.003)
+        )
+        return int(np.count_nonzero(pads))
+    # Tool z points down: a point's height above the pads' bottom is PAD_BELOW_TCP - z.
+    inner = plan.opening / 2
     pads = (
-        (np.abs(x) >= inner - 0.002)
-        & (np.abs(x) <= inner + PAD_THICKNESS + 0.003)
-        & (np.abs(y) <= PAD_HALF_WIDTH + 0.003)
-        & (z >= -(PAD_ABOVE_TCP + APPROACH))
-        & (z <= PAD_BELOW_TCP + 0.003)
+        (np.abs(x) >= inner - PATH_MARGIN)
+        & (np.abs(x) <= inner + PAD_THICKNESS + PATH_MARGIN)
+        & (np.abs(y) <= PAD_HALF_WIDTH + PATH_MARGIN)
+        & (z <= PAD_BELOW_TCP - 0.003)
     )
     body = (
-        (np.abs(x) <= BODY_HALF[0] + 0.003)
-        & (np.abs(y) <= BODY_HALF[1] + 0.003)
+        (np.abs(x) <= BODY_HALF[0] + PATH_MARGIN)
+        & (np.abs(y) <= BODY_HALF[1] + PATH_MARGIN)
         & (z <= -GRIPPER_BODY + 0.003)
-        & (z >= -(GRIPPER_BODY + 0.08))
     )
     return int(np.count_nonzero(pads | body))
 
@@ -312,35 +451,32 @@ class Grasper:
 
         `scene` (the frame the points came from) shows the neighbours: grasps whose fingers
         would hit them are tried last. Tries the best grasp, and on failure `retries` other
-        grasps, then raises GraspError with the reason. `verify_frame` (default: the robot
-        camera) is used to check the lift.
+        grasps, then raises GraspError with the reason. Before a retry the camera looks again
+        (the failed try may have pushed the object, or its neighbours) and the grasp that
+        failed is not tried again. `verify_frame` (default: the robot camera) is used to check
+        the lift.
         """
         say = progress or (lambda _m: None)
         geom = ObjectGeometry.from_points(points, self.table_z)
-        plans = grasp_candidates(geom, self.table_z)
-        if scene is not None and plans:
-            obstacles = obstacle_points(scene, points, self.table_z)
-            hits = [finger_collisions(p, obstacles) for p in plans]
-            order = sorted(range(len(plans)), key=lambda i: (hits[i] > COLLISION_POINTS, i))
-            plans = [plans[i] for i in order]
-        if not plans:
-            raise GraspError(
-                "too_wide",
-                f"the object is {geom.width * 100:.0f} x {geom.length * 100:.0f} cm across: "
-                f"wider than my gripper's {MAX_GRIP_WIDTH * 100:.0f} cm on both sides",
-            )
+        obstacles = obstacle_points(scene, points, self.table_z) if scene is not None else None
         failures: list[str] = []
+        failed: list[GraspPlan] = []
         attempts = 0
-        for plan in plans:
-            if attempts > retries:
+        while attempts <= retries:
+            plans = grasp_candidates(geom, self.table_z, obstacles)
+            if not plans:
+                if attempts:
+                    break
+                raise GraspError(
+                    "too_wide",
+                    f"the object is {geom.width * 100:.0f} x {geom.length * 100:.0f} cm across: "
+                    f"wider than my gripper's {MAX_GRIP_WIDTH * 100:.0f} cm on both sides",
+                )
+            plan = self._first_reachable(
+                [p for p in plans if not any(same_grasp(p, f) for f in failed)], failures
+            )
+            if plan is None:
                 break
-            try:
-                # Reachability is checked before moving: an unreachable plan is no attempt.
-                self.kin.solve_ik(plan.position, plan.rotation, q_current=self._q(), rng=self._rng)
-                self.kin.solve_ik(plan.pregrasp, plan.rotation, q_current=self._q(), rng=self._rng)
-            except UnreachableError as exc:
-                failures.append(f"{plan.kind} grasp out of reach ({exc})")
-                continue
             attempts += 1
             say(f"grasp attempt {attempts}: {plan.kind}, {plan.width * 100:.1f} cm wide")
             try:
@@ -357,9 +493,69 @@ class Grasper:
                     raise
                 failures.append(f"the arm was blocked ({exc})")
                 self._recover()
+            failed.append(plan)
+            if attempts <= retries:
+                geom, obstacles = self._look_again(geom, points, obstacles, failed)
         if attempts == 0:
             raise GraspError("unreachable", "I can't reach it: " + "; ".join(failures))
         raise GraspError("failed", f"the grasp failed {attempts} times: " + "; ".join(failures))
+
+    def _first_reachable(self, plans: list[GraspPlan], failures: list[str]) -> GraspPlan | None:
+        """The first of `plans` whose grasp and pre-grasp poses IK reaches (checked before
+        moving: an unreachable plan is no attempt)."""
+        unreachable = 0
+        for plan in plans:
+            if unreachable >= MAX_IK_CHECKS:
+                break
+            try:
+                self.kin.solve_ik(plan.position, plan.rotation, q_current=self._q(), rng=self._rng)
+                self.kin.solve_ik(plan.pregrasp, plan.rotation, q_current=self._q(), rng=self._rng)
+            except UnreachableError as exc:
+                if not unreachable:
+                    failures.append(f"{plan.kind} grasp out of reach ({exc})")
+                unreachable += 1
+                continue
+            return plan
+        return None
+
+    def _look_again(
+        self,
+        geom: ObjectGeometry,
+        points: np.ndarray,
+        obstacles: np.ndarray | None,
+        failed: list[GraspPlan],
+    ) -> tuple[ObjectGeometry, np.ndarray | None]:
+        """After a failed try: a new frame, the proposal nearest where the object stood.
+
+        The try may have pushed it or its neighbours; where nothing is found near, the old
+        view is kept. Where the object moved, the failed grasps no longer say anything.
+        """
+        from skills.proposals import propose  # open3d: only loaded when needed
+
+        try:
+            self.go_home()  # out of the camera's view
+            frame = self.robot.camera()
+            props = propose(frame)
+        except PgaError as exc:
+            log.info("could not look again (%s); keeping the first view", exc)
+            return geom, obstacles
+        if not props:
+            return geom, obstacles
+        pairs = [(p.box, p.points) for p in props]
+        best = best_proposal_near(pairs, geom.center)
+        new_points = props[best].points
+        moved = float(np.hypot(*(np.median(new_points[:, :2], axis=0) - geom.center)))
+        if moved > RELOCATE_RADIUS:
+            return geom, obstacles
+        try:
+            new = ObjectGeometry.from_points(new_points, self.table_z)
+        except GraspError:
+            return geom, obstacles
+        shift = float(np.hypot(new.center[0] - geom.center[0], new.center[1] - geom.center[1]))
+        log.info("looked again: the object is %.1f cm from where it was", shift * 100)
+        if shift > SAME_PLACE:
+            failed.clear()
+        return new, obstacle_points(frame, new_points, self.table_z)
 
     def _try(
         self,
@@ -369,7 +565,7 @@ class Grasper:
         attempt: int,
     ) -> PickResult:
         # Open only as wide as needed (pre-shape): the fingers then fit between neighbours.
-        self.robot.gripper("move", q=q_for_gap(plan.width + PRESHAPE_MARGIN))
+        self.robot.gripper("move", q=q_for_gap(plan.opening))
         # Arrive from above: a joint move to a point high over the pre-grasp, then straight
         # lines down, so the arm never sweeps through the objects on the table.
         for z in (self.table_z + SAFE_HEIGHT, plan.pregrasp[2] + 0.12, plan.pregrasp[2]):
@@ -383,6 +579,15 @@ class Grasper:
         if high[2] > plan.pregrasp[2] + 1e-3:
             self.line_to(plan.pregrasp, plan.rotation)
         self.line_to(plan.position, plan.rotation)
+        # Proprioception: a finger that landed on something stops the arm short of the grasp
+        # (the compliant joints give way without a fault); closing there grabs air.
+        off = float(np.linalg.norm(np.asarray(self.robot.state().tcp_pos) - plan.position))
+        if off > BLOCKED_TOLERANCE:
+            raise GraspError(
+                "blocked",
+                f"my fingers were stopped {off * 100:.1f} cm short of the grasp: "
+                "something is in the way",
+            )
         grip = self.robot.close_gripper()
         if not grip.holding or grip.gap < MIN_GRIP_WIDTH:
             raise GraspError("empty", "the gripper closed on nothing")
@@ -429,7 +634,10 @@ class Grasper:
         target = plan.position + shift
         free_yaw = where is not None and plan.kind == "top"
         self.move_to(target + np.array([0.0, 0.0, LIFT]), plan.rotation, free_yaw=free_yaw)
-        rot = _tool_rotation(self.robot.state())
+        state = self.robot.state()
+        if not state.holding:  # it fell (or was taken) on the way: nothing to put down
+            raise GraspError("dropped", "it fell out of my gripper on the way")
+        rot = _tool_rotation(state)
         self.line_to(target, rot)
         self.robot.open_gripper()
         self.line_to(target - plan.approach * plan.approach_distance, rot)

@@ -11,7 +11,7 @@ import json
 import logging
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -81,6 +81,7 @@ class RobotClient:
         self._latest: P.RobotState | None = None
         self._latest_lock = threading.Lock()
         self._description: dict | None = None
+        self._listeners: list[Callable[[bool], None]] = []
         self._subs = [
             session.liveliness().declare_subscriber(
                 self.keys.alive, self._on_liveliness, history=True
@@ -106,10 +107,21 @@ class RobotClient:
             self.session.close()
 
     def _on_liveliness(self, sample: Any) -> None:
-        if sample.kind == self._zenoh.SampleKind.PUT:
+        alive = sample.kind == self._zenoh.SampleKind.PUT
+        if alive:
             self._alive.set()
         else:
             self._alive.clear()
+        for fn in list(self._listeners):
+            try:
+                fn(alive)
+            except Exception:  # a listener's bug must not stop the others
+                log.exception("liveliness listener failed")
+
+    def on_liveliness(self, fn: Callable[[bool], None]) -> None:
+        """Call `fn(alive)` from a Zenoh thread whenever the node's liveliness token comes
+        (True) or goes (False): a node that dies or hangs past its lease is noticed at once."""
+        self._listeners.append(fn)
 
     def _on_state(self, sample: Any) -> None:
         try:
