@@ -51,7 +51,7 @@ def _sim_node(args: argparse.Namespace) -> int:
         fast=args.fast,
         depth_noise=not args.no_noise,
     )
-    serve(cfg, ready_file=args.ready_file)
+    serve(cfg, ready_file=args.ready_file, parent_pid=args.parent_pid)
     return 0
 
 
@@ -88,6 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--fast", action="store_true", help="step physics as fast as possible")
     sim.add_argument("--no-noise", action="store_true", help="perfect depth (no D435 noise)")
     sim.add_argument("--ready-file", help=argparse.SUPPRESS)
+    sim.add_argument("--parent-pid", type=int, help=argparse.SUPPRESS)  # stop when it is gone
     sim.set_defaults(func=_sim_node)
     sim_sub = sim.add_subparsers(dest="sim_command", required=False, metavar="SIM_COMMAND")
     snap = sim_sub.add_parser("snapshot", help="write the table camera's image of a scene")

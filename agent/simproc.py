@@ -85,7 +85,7 @@ def start_sim(
     env = dict(os.environ)
     env.setdefault("MUJOCO_GL", "egl")
     cmd = [sys.executable, "-m", "agent.cli", "sim", "--listen", endpoint, "--robot", robot,
-           "--ready-file", str(ready), *args]  # fmt: skip
+           "--ready-file", str(ready), "--parent-pid", str(os.getpid()), *args]  # fmt: skip
     with log.open("w") as out:
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + timeout

@@ -623,8 +623,14 @@ class SimNode:
             raise BadRequest(str(exc)) from None
 
 
-def serve(cfg: NodeConfig, ready_file: str | None = None) -> None:
-    """Run a node until SIGINT / SIGTERM. `ready_file` is written once it is serving."""
+PARENT_POLL_S = 0.5  # [s] how often a started node checks that its parent lives
+
+
+def serve(cfg: NodeConfig, ready_file: str | None = None, parent_pid: int | None = None) -> None:
+    """Run a node until SIGINT / SIGTERM. `ready_file` is written once it is serving. With
+    `parent_pid`, the node also stops when that process (the agent that started it) is gone,
+    even if it was killed with no chance to stop the node."""
+    import os
     import signal
     from pathlib import Path
 
@@ -635,6 +641,15 @@ def serve(cfg: NodeConfig, ready_file: str | None = None) -> None:
 
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
+
+    def _watch_parent() -> None:
+        while os.getppid() == parent_pid:  # an orphan is re-parented: getppid() changes
+            time.sleep(PARENT_POLL_S)
+        print("pga sim: the process that started me is gone; stopping", flush=True)
+        node.shutdown()
+
+    if parent_pid is not None:
+        threading.Thread(target=_watch_parent, name="parent-watch", daemon=True).start()
 
     def _ready() -> None:
         print(
