@@ -92,7 +92,8 @@ def cached_memory(
 ) -> Path:
     """A memory with the Reminiscence of `n` tables and the `taught` objects already learned
     (each shown once on a sparse table, then propagation and fine-tuning), copied from a
-    cache so scripts do not redo the robot's work."""
+    cache so scripts do not redo the robot's work. The Reminiscence alone is cached too, so
+    scripts with different taught objects share it."""
     from agent.core import Agent, AgentConfig
     from agent.head import head_fingerprint
     from agent.learning import remember, teach
@@ -104,21 +105,21 @@ def cached_memory(
     encoder = load_encoder()
     config = config or AgentConfig()
     taught = taught or []
-    key = json.dumps(
-        [household, n, seed, taught, config.views, config.finetune_epochs, encoder.encoder_id]
-        + [head_fingerprint(), 3]
-    )
-    src = CACHE / f"{household}-{n}-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
+    base_key = [household, n, seed, encoder.encoder_id, 4]
+    key = base_key + [taught, config.views, config.finetune_epochs, head_fingerprint()]
+    src = _cache_dir(household, n, key if taught else base_key)
     if not (src / ".complete").exists():
         shutil.rmtree(src, ignore_errors=True)
         src.mkdir(parents=True)
+        if taught:  # start from the cached Reminiscence
+            cached_memory(household, n, seed, src / "memory", None, config)
         with (
             start_sim("--fast", "--household", household, robot="script") as node,
             RobotClient("script", [node.endpoint]) as robot,
             Memory.open(src / "memory") as mem,
         ):
             robot.wait_until_ready()
-            if n > 0:
+            if n > 0 and not taught:
                 remember(robot, mem, encoder, household, n=n, seed=seed)
             for k, t in enumerate(taught):
                 robot.sim_reset("sparse", 80_000 + k, household=household)
@@ -142,6 +143,10 @@ def cached_memory(
         shutil.rmtree(dest)
     shutil.copytree(src / "memory", dest)
     return dest
+
+
+def _cache_dir(household: str, n: int, key: list) -> Path:
+    return CACHE / f"{household}-{n}-{hashlib.sha1(json.dumps(key).encode()).hexdigest()[:10]}"
 
 
 def run_script(path: str | Path, echo=print, as_json: bool = False) -> list[TurnResult]:

@@ -1,6 +1,6 @@
 # Teaching an object by describing it instead of putting it on the show spot.
 household: demo
-seed: 2
+seed: 1
 speaker: Alex
 reminiscence: 40
 config: {views: 4, finetune_epochs: 4}
