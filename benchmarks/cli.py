@@ -16,6 +16,8 @@ BENCHMARKS = {
     "graspmine": "benchmarks.graspmine",
     "agent": "benchmarks.agent",
     "remote": "benchmarks.remote",
+    "reliability": "benchmarks.reliability",
+    "voice": "benchmarks.voice",
 }
 
 

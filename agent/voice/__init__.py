@@ -1,0 +1,147 @@
+"""Voice: speak to the robot and hear it answer, offline (pocketsphinx in, espeak-ng out).
+
+    from agent.voice import Recognizer, transcribe_wav, speak
+    rec = Recognizer(known_objects, owners)       # grammar from the memory's names
+    rec.transcribe(samples)                       # Transcript(text, confidence, in_grammar)
+    transcribe_wav("get_my_wallet.wav", memory=mem)
+    for t in listen(pcm_chunks(raw_bytes), rec): ...   # endpointed stream
+    speak("I've put your wallet on the table.")   # nothing (False) without an audio device
+
+A transcript that is not `ok` (outside the grammar, or unclear) must not be acted on: say
+`ASK_AGAIN` instead. Importing this package loads neither pocketsphinx nor sounddevice; the
+module-level functions share one recogniser, made on first use.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agent.voice.audio import SAMPLE_RATE, AudioError, read_wav, synthesize
+from agent.voice.config import EndpointConfig, RecognizerConfig
+from agent.voice.endpoint import Endpointer, segments
+from agent.voice.grammar import COMMAND_FORMS, Grammar, Vocabulary, build_grammar
+from agent.voice.listen import (
+    NO_MICROPHONE,
+    NoMicrophone,
+    listen,
+    listen_microphone,
+    microphone_chunks,
+    pcm_chunks,
+)
+from agent.voice.recognizer import ASK_AGAIN, Recognizer, Transcript, Utterance
+from agent.voice.speech import Speaker, short_version
+
+__all__ = [
+    "ASK_AGAIN",
+    "COMMAND_FORMS",
+    "NO_MICROPHONE",
+    "SAMPLE_RATE",
+    "AudioError",
+    "EndpointConfig",
+    "Endpointer",
+    "Grammar",
+    "NoMicrophone",
+    "Recognizer",
+    "RecognizerConfig",
+    "Speaker",
+    "Transcript",
+    "Utterance",
+    "Vocabulary",
+    "build_grammar",
+    "default_recognizer",
+    "listen",
+    "listen_microphone",
+    "microphone_chunks",
+    "pcm_chunks",
+    "read_wav",
+    "segments",
+    "short_version",
+    "speak",
+    "stop",
+    "synthesize",
+    "transcribe",
+    "transcribe_wav",
+    "vocabulary_of_memory",
+]
+
+_lock = threading.Lock()
+_recognizer: Recognizer | None = None
+_speaker: Speaker | None = None
+
+
+def vocabulary_of_memory(memory: Any) -> tuple[list[Any], list[str]]:
+    """(known objects, owners) of a `memory.Memory`, as the agent sees them."""
+    from agent.intents import KnownObject
+
+    users = {u.id: u.name for u in memory.list_users()}
+    objects = [
+        KnownObject(o.id, users.get(o.owner, "?"), o.name, tuple(o.paraphrases))
+        for o in memory.list_objects()
+    ]
+    return objects, list(users.values())
+
+
+def default_recognizer(
+    objects: Iterable[Any] | None = None,
+    owners: Iterable[str] | None = None,
+    memory: Any = None,
+) -> Recognizer:
+    """The shared recogniser, its grammar brought up to date with what is given (objects and
+    owners, or a memory to read them from); with nothing given, the last vocabulary stays."""
+    global _recognizer
+    if memory is not None:
+        objects, owners = vocabulary_of_memory(memory)
+    with _lock:
+        if _recognizer is None:
+            _recognizer = Recognizer(objects or (), owners or ())
+            return _recognizer
+    if objects is not None:
+        objs = list(objects)
+        people = list(owners) if owners is not None else sorted({o.owner for o in objs})
+        _recognizer.update_vocabulary(objs, people)
+    return _recognizer
+
+
+def transcribe(
+    audio: np.ndarray,
+    sample_rate: int = SAMPLE_RATE,
+    objects: Sequence[Any] | None = None,
+    owners: Sequence[str] | None = None,
+    memory: Any = None,
+) -> Transcript:
+    """One utterance (int16 mono) with the shared recogniser."""
+    return default_recognizer(objects, owners, memory).transcribe(audio, sample_rate)
+
+
+def transcribe_wav(
+    path: str | Path,
+    objects: Sequence[Any] | None = None,
+    owners: Sequence[str] | None = None,
+    memory: Any = None,
+) -> Transcript:
+    """One utterance from a WAV file (any rate; converted to 16 kHz mono)."""
+    return transcribe(read_wav(path), SAMPLE_RATE, objects, owners, memory)
+
+
+def _shared_speaker() -> Speaker:
+    global _speaker
+    with _lock:
+        if _speaker is None:
+            _speaker = Speaker()
+        return _speaker
+
+
+def speak(text: str) -> bool:
+    """Say the short version of a reply; False (and silence) when there is no audio device."""
+    return _shared_speaker().speak(text)
+
+
+def stop() -> None:
+    """Stop speaking now (the person said or typed "stop")."""
+    if _speaker is not None:
+        _speaker.stop()

@@ -1,0 +1,131 @@
+"""Audio in memory: int16 mono arrays at the recogniser's rate, WAV files, and speech made with
+espeak-ng (the tests' and the benchmark's voices; also what `speak` plays).
+
+Everything here is numpy and subprocesses; nothing is downloaded.
+"""
+
+from __future__ import annotations
+
+import io
+import shutil
+import subprocess
+import wave
+from pathlib import Path
+
+import numpy as np
+
+from skills.errors import PgaError
+
+SAMPLE_RATE = 16_000  # [Hz] what pocketsphinx's en-us acoustic model expects
+ESPEAK_TIMEOUT_S = 30.0
+
+
+class AudioError(PgaError):
+    """A WAV file that cannot be read, or espeak-ng missing."""
+
+
+def resample(audio: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.ndarray:
+    """int16 mono at `rate` -> int16 mono at `target` (polyphase filter, no aliasing)."""
+    if rate == target:
+        return audio.astype(np.int16, copy=False)
+    from math import gcd
+
+    from scipy.signal import resample_poly
+
+    g = gcd(rate, target)
+    out = resample_poly(audio.astype(np.float64), target // g, rate // g)
+    return np.clip(np.round(out), -32768, 32767).astype(np.int16)
+
+
+def from_wav_bytes(data: bytes) -> np.ndarray:
+    """A PCM WAV (any rate, mono or stereo, 8/16/32 bit) -> int16 mono at SAMPLE_RATE."""
+    try:
+        with wave.open(io.BytesIO(data), "rb") as w:
+            rate, channels, width = w.getframerate(), w.getnchannels(), w.getsampwidth()
+            frames = w.readframes(w.getnframes())
+    except (wave.Error, EOFError) as exc:
+        raise AudioError(
+            f"not a PCM WAV file ({exc}); convert it with: sox in.x -b 16 out.wav"
+        ) from None
+    dtype = {1: np.uint8, 2: np.int16, 4: np.int32}.get(width)
+    if dtype is None:
+        raise AudioError(f"{8 * width}-bit WAV is not supported; use 16-bit PCM")
+    x = np.frombuffer(frames, dtype=dtype).astype(np.float64)
+    if width == 1:
+        x = (x - 128.0) * 256.0
+    elif width == 4:
+        x = x / 65536.0
+    if channels > 1:
+        x = x.reshape(-1, channels).mean(axis=1)
+    return resample(np.clip(x, -32768, 32767).astype(np.int16), rate)
+
+
+def read_wav(path: str | Path) -> np.ndarray:
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise AudioError(f"cannot read {path}: {exc.strerror or exc}") from None
+    return from_wav_bytes(data)
+
+
+def to_wav_bytes(audio: np.ndarray, rate: int = SAMPLE_RATE) -> bytes:
+    buf = io.BytesIO()
+    with wave.open(buf, "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes(audio.astype(np.int16).tobytes())
+    return buf.getvalue()
+
+
+def espeak_wav(text: str, voice: str = "en-us", speed: int = 160, pitch: int = 50) -> bytes:
+    """espeak-ng's WAV (22.05 kHz) for `text`."""
+    exe = shutil.which("espeak-ng")
+    if exe is None:
+        raise AudioError("espeak-ng is not installed: sudo apt-get install espeak-ng")
+    try:
+        return subprocess.run(
+            [exe, "-v", voice, "-s", str(speed), "-p", str(pitch), "--stdout", text],
+            capture_output=True,
+            timeout=ESPEAK_TIMEOUT_S,
+            check=True,
+        ).stdout
+    except (OSError, subprocess.SubprocessError) as exc:
+        raise AudioError(f"espeak-ng failed on {text[:40]!r}: {exc}") from None
+
+
+def synthesize(text: str, voice: str = "en-us", speed: int = 160, pitch: int = 50) -> np.ndarray:
+    """`text` spoken by espeak-ng, int16 mono at SAMPLE_RATE."""
+    return from_wav_bytes(espeak_wav(text, voice, speed, pitch))
+
+
+def speech_power(audio: np.ndarray, floor: float = 100.0) -> float:
+    """Mean power of the samples louder than `floor` (the speech, not espeak's pauses)."""
+    x = audio.astype(np.float64)
+    loud = x[np.abs(x) > floor]
+    return float(np.mean((loud if loud.size else x) ** 2)) if x.size else 0.0
+
+
+def add_noise(audio: np.ndarray, snr_db: float, rng: np.random.Generator) -> np.ndarray:
+    """White Gaussian noise at `snr_db` below the speech power."""
+    noise_power = speech_power(audio) / 10 ** (snr_db / 10)
+    x = audio.astype(np.float64) + rng.normal(0.0, np.sqrt(noise_power), audio.size)
+    return np.clip(np.round(x), -32768, 32767).astype(np.int16)
+
+
+def pad(audio: np.ndarray, before_s: float, after_s: float, level: float = 0.0,
+        rng: np.random.Generator | None = None) -> np.ndarray:  # fmt: skip
+    """Silence (or noise of std `level`) around `audio`."""
+    rng = rng or np.random.default_rng(0)
+    a = (
+        rng.normal(0.0, level, int(before_s * SAMPLE_RATE))
+        if level
+        else np.zeros(int(before_s * SAMPLE_RATE))
+    )
+    b = (
+        rng.normal(0.0, level, int(after_s * SAMPLE_RATE))
+        if level
+        else np.zeros(int(after_s * SAMPLE_RATE))
+    )
+    out = np.concatenate([a, audio.astype(np.float64), b])
+    return np.clip(np.round(out), -32768, 32767).astype(np.int16)

@@ -1,0 +1,253 @@
+"""`pga bench voice`: spoken commands -> the right intent and object, and how fast.
+
+Utterances are generated from the command forms of `agent.voice.grammar` over the personal
+objects of the demo and kim households (names and paraphrases, "my" / "Sam's" / "the"), plus
+three objects whose names the pronunciation dictionary lacks ("djokovic", "ottolenghi",
+"nivea"), spoken by espeak-ng in several voices and speeds. Each is decoded twice as a stream
+(30 ms chunks through the endpointer, silence or noise around it): clean, and with white noise
+at 10 dB SNR over the whole stream.
+
+A command counts as right when the transcript is `ok` and the intent parser gives the same
+intent kind, question, object and owner for it as for the text that was spoken. A transcript
+that is not `ok` makes the agent ask again: a miss, but not a wrong action (counted apart).
+Latency: from the last chunk fed (the end of the endpointer's tail) to the final hypothesis.
+Speech outside the grammar ("play some music") is decoded too: the share rejected is reported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from benchmarks import results
+from benchmarks.cli import command_line
+
+VOICES = ("en-us", "en", "en+m3", "en+f2", "en-us+f3")  # espeak-ng voices and variants
+SPEEDS = (130, 185)  # [words/min] uniform range
+SNR_DB = 10.0
+HOUSEHOLDS = ("demo", "kim")
+SPEAKER = "Alex"
+# objects whose names are missing from cmudict-en-us: their pronunciations come from espeak-ng
+NOT_IN_DICTIONARY = (
+    ("Alex", "djokovic tennis ball", ("signed tennis ball",)),
+    ("Sam", "ottolenghi cookbook", ("recipe book",)),
+    ("Kim", "nivea hand cream", ()),
+)
+INTENT_SHARE = {"teach": 0.25, "inspect": 0.3, "fetch": 0.3, "other": 0.15}
+OTHER_KINDS = ("stop", "cancel", "yes", "no", "help", "list", "correct", "identify", "forget")
+OUT_OF_GRAMMAR = (
+    "play some music please", "what's the weather like today", "turn on the lights",
+    "call my mother", "how old are you", "set an alarm for seven", "tell me a joke",
+    "open the window", "i am hungry", "what time is it",
+)  # fmt: skip
+PAD_BEFORE_S, PAD_AFTER_S = 0.5, 1.0
+
+
+class _FlatEncoder:
+    """The parser's semantic fallback is never needed on grammar sentences; this keeps the
+    sentence encoder (torch) out of the benchmark."""
+
+    def embed(self, texts: Sequence[str]) -> np.ndarray:
+        out = np.zeros((len(texts), 8), dtype=np.float32)
+        out[:, 0] = 1.0
+        return out
+
+
+@dataclass(frozen=True)
+class Case:
+    text: str
+    kind: str
+    voice: str
+    speed: int
+
+
+def vocabulary() -> tuple[list[Any], list[str]]:
+    from agent.intents import KnownObject
+    from world.household import load_household
+
+    objects: list[Any] = []
+    owners: list[str] = []
+    for name in HOUSEHOLDS:
+        h = load_household(name)
+        owners += [o.name for o in h.owners]
+        for p in h.personal_objects:
+            objects.append(KnownObject(len(objects) + 1, p.owner, p.name, p.paraphrases))
+    for owner, name, paraphrases in NOT_IN_DICTIONARY:
+        objects.append(KnownObject(len(objects) + 1, owner, name, paraphrases))
+    return objects, sorted(set(owners))
+
+
+def make_cases(n: int, objects: list[Any], owners: list[str], seed: int) -> list[Case]:
+    from agent.voice.grammar import COMMAND_FORMS, phrase_of
+
+    rng = np.random.default_rng(seed)
+    kinds = list(INTENT_SHARE)
+    probs = np.array(list(INTENT_SHARE.values()))
+    cases = []
+    for i in range(n):
+        kind = str(rng.choice(kinds, p=probs / probs.sum()))
+        if kind == "other":
+            kind = str(rng.choice(OTHER_KINDS))
+        forms = [f for f in COMMAND_FORMS[kind] if not f.startswith("rename")]
+        form = str(rng.choice(forms))
+        obj = objects[int(rng.integers(len(objects)))]
+        texts = obj.texts()
+        phrase = phrase_of(texts[0] if rng.random() < 0.7 or len(texts) == 1 else rng.choice(texts))
+        if obj.owner == SPEAKER or rng.random() < 0.3:
+            det = "my" if obj.owner == SPEAKER else "the"
+        else:
+            det = f"{obj.owner.lower()}'s"
+        others = [o for o in owners if o != SPEAKER]
+        text = (
+            form.replace("{obj}", f"{det} {phrase}")
+            .replace("{new}", f"{det} {phrase}")
+            .replace("{owner}", str(rng.choice(others)).lower())
+            .replace("{mine}", "mine")
+        )
+        voice = VOICES[i % len(VOICES)]
+        cases.append(Case(text, kind, voice, int(rng.integers(SPEEDS[0], SPEEDS[1] + 1))))
+    return cases
+
+
+def intent_key(text: str, objects: list[Any], owners: list[str]) -> tuple:
+    from agent.intents import parse
+
+    it = parse(text, SPEAKER, objects, owners, encoder=_FlatEncoder())
+    obj = it.match.object_id if it.match is not None else it.object_phrase
+    return (str(it.kind), str(it.question or ""), obj, it.owner)
+
+
+def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generator) -> list:
+    from agent.voice import listen
+    from agent.voice.audio import pad
+
+    x = pad(audio, PAD_BEFORE_S, PAD_AFTER_S)
+    if noise_std:
+        noisy = x.astype(np.float64) + rng.normal(0.0, noise_std, x.size)
+        x = np.clip(np.round(noisy), -32768, 32767).astype(np.int16)
+    else:  # the least a real microphone has; espeak's pauses are exact zeros
+        x = np.clip(x.astype(np.float64) + rng.normal(0.0, 2.0, x.size), -32768, 32767)
+        x = x.astype(np.int16)
+    chunks = (x[i : i + 480] for i in range(0, len(x), 480))
+    return list(listen(chunks, rec))
+
+
+def main(argv: Sequence[str]) -> int:
+    parser = argparse.ArgumentParser(prog="pga bench voice", description=__doc__)
+    parser.add_argument("--utterances", type=int, default=320)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-write", action="store_true", help="print only (for tuning)")
+    args = parser.parse_args(argv)
+
+    from agent.voice import Recognizer, RecognizerConfig, synthesize
+    from agent.voice.audio import speech_power
+
+    objects, owners = vocabulary()
+    t0 = time.perf_counter()
+    # The general-LM pass only makes the text shown for a rejected utterance; it changes no
+    # decision, so it is off here (it would add about 0.3 s to rejected utterances only).
+    rec = Recognizer(objects, owners, RecognizerConfig(fallback_lm=False))
+    build_s = time.perf_counter() - t0
+    missing = [w for w in ("djokovic", "ottolenghi", "nivea") if w not in rec.added_words]
+    if missing:
+        raise SystemExit(f"expected {missing} to be missing from the dictionary")
+    cases = make_cases(args.utterances, objects, owners, args.seed)
+    rng = np.random.default_rng(args.seed + 1)
+    rows: list[dict[str, Any]] = []
+    for case in cases:
+        audio = synthesize(case.text, case.voice, case.speed)
+        want = intent_key(case.text, objects, owners)
+        for cond in ("clean", "noisy"):
+            std = np.sqrt(speech_power(audio) / 10 ** (SNR_DB / 10)) if cond == "noisy" else 0.0
+            heard = stream(audio, rec, std, rng)
+            ok = [t for t in heard if t.ok]
+            t = ok[0] if ok else (heard[0] if heard else None)
+            right = bool(ok) and intent_key(ok[0].text, objects, owners) == want
+            rows.append(
+                {
+                    "cond": cond,
+                    "text": case.text,
+                    "kind": case.kind,
+                    "voice": case.voice,
+                    "speed": case.speed,
+                    "heard": t.text if t else "",
+                    "ok": bool(ok),
+                    "confidence": round(t.confidence, 3) if t else 0.0,
+                    "right": right,
+                    "segments": len(heard),
+                    "decode_ms": round(1000 * t.decode_s, 2) if t else None,
+                }
+            )
+    oog: list[dict[str, Any]] = []
+    for i, text in enumerate(OUT_OF_GRAMMAR * 2):
+        voice = VOICES[i % len(VOICES)]
+        audio = synthesize(text, voice, 160)
+        for cond in ("clean", "noisy"):
+            std = np.sqrt(speech_power(audio) / 10 ** (SNR_DB / 10)) if cond == "noisy" else 0.0
+            heard = stream(audio, rec, std, rng)
+            acted = [t.text for t in heard if t.ok]
+            oog.append({"cond": cond, "text": text, "voice": voice, "acted_on": acted})
+
+    metrics: dict[str, float] = {"utterances": len(cases), "voices": len(set(VOICES))}
+    for cond in ("clean", "noisy"):
+        rs = [r for r in rows if r["cond"] == cond]
+        metrics[f"command_accuracy_{cond}"] = round(sum(r["right"] for r in rs) / len(rs), 4)
+        wrong = sum(r["ok"] and not r["right"] for r in rs)
+        metrics[f"wrong_action_rate_{cond}"] = round(wrong / len(rs), 4)
+        metrics[f"asked_again_rate_{cond}"] = round(sum(not r["ok"] for r in rs) / len(rs), 4)
+    for kind in ("teach", "inspect", "fetch"):
+        rs = [r for r in rows if r["kind"] == kind]
+        metrics[f"accuracy_{kind}"] = round(sum(r["right"] for r in rs) / max(1, len(rs)), 4)
+    oov = [r for r in rows if any(w in r["text"] for w in ("djokovic", "ottolenghi", "nivea"))]
+    metrics["accuracy_not_in_dictionary"] = round(
+        sum(r["right"] for r in oov) / max(1, len(oov)), 4
+    )
+    lat = [r["decode_ms"] for r in rows if r["decode_ms"] is not None]
+    metrics["decode_latency_ms_median"] = round(statistics.median(lat), 2)
+    metrics["decode_latency_ms_p90"] = round(float(np.percentile(lat, 90)), 2)
+    metrics["decode_latency_ms_max"] = round(max(lat), 2)
+    metrics["out_of_grammar_rejected"] = round(sum(not r["acted_on"] for r in oog) / len(oog), 4)
+    metrics["grammar_build_s"] = round(build_s, 3)
+    targets = {
+        "command_accuracy_clean": results.Target(">=", 0.95),
+        "command_accuracy_noisy": results.Target(">=", 0.85),
+        "decode_latency_ms_p90": results.Target("<=", 300.0),
+    }
+    misses = [r for r in rows if not r["right"]]
+    for k, v in metrics.items():
+        print(f"{k:>32}: {v}")
+    for r in misses[:40]:
+        print(f"  miss [{r['cond']} {r['voice']} {r['speed']}] {r['text']!r} -> {r['heard']!r}"
+              f" ok={r['ok']} conf={r['confidence']}")  # fmt: skip
+    if args.no_write:
+        return 0
+    notes = (
+        f"{len(cases)} utterances generated from the command forms over the demo and kim "
+        f"households' objects (plus {len(NOT_IN_DICTIONARY)} with names missing from the "
+        f"dictionary), seed {args.seed}, espeak-ng voices {', '.join(VOICES)} at "
+        f"{SPEEDS[0]}–{SPEEDS[1]} words/min; each decoded as a 30 ms-chunk stream through the "
+        f"endpointer, clean and with white noise at {SNR_DB:g} dB SNR. Right = transcript "
+        "trusted and the intent parser gives the same intent, question, object and owner as for "
+        "the spoken text; *asked again* = transcript not trusted (the agent asks again); *wrong "
+        "action* = trusted but wrong. Latency: last chunk fed -> final hypothesis, on a "
+        "machine shared with other jobs. Out-of-grammar: share of "
+        f"{len(oog)} off-topic utterances not acted on. Synthetic speech is far easier than "
+        "real voices: these numbers are an upper bound for a person at a microphone."
+    )
+    res = results.BenchResult(
+        "voice",
+        args.seed,
+        metrics,
+        targets,
+        notes=notes,
+        details={"misses": misses, "out_of_grammar": oog},
+    )
+    path = results.write(res, command_line("voice", argv))
+    print(f"wrote {path}")
+    return 0
