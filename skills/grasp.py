@@ -17,7 +17,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -38,8 +38,8 @@ GRIPPER_BODY = 0.058  # [m] TCP to the gripper body's face: the body must stay a
 # 9 mm phones) need the pads as low as they go; the arm tracks to well under 1 mm here ...
 TABLE_CLEARANCE = 0.0015
 IK_TABLE_MARGIN = 0.001  # [m] ... and IK keeps every gripper geom this far from it
-BODY_CLEARANCE = 0.012  # [m] the gripper body stays this far above the object's top: on tall
-# objects the TCP goes as deep as that allows, so the pads hold the body, not a bottle's cap
+GRASP_DEPTH = 0.03  # [m] how far below the object's top the TCP goes (tall objects)
+BODY_CLEARANCE = 0.01  # [m] the gripper body stays this far above the object's top
 APPROACH = 0.10  # [m] pre-grasp distance above the grasp pose (top grasps)
 SIDE_APPROACH = 0.06  # [m] ... and before it (side grasps: the arm cannot fold closer)
 SAFE_HEIGHT = 0.30  # [m] TCP height above the table for joint moves over the objects
@@ -69,9 +69,9 @@ MAX_SHIFT = 0.06  # [m] ... up to this ...
 MAX_SHIFT_FRACTION = 0.3  # ... and this fraction of its length (the centre of mass)
 YAW_OFFSETS = (0.0, 0.26, -0.26, 0.52, -0.52)  # [rad] grasps turned from across the object
 MAX_IK_CHECKS = 8  # candidates checked for reach per attempt, best first
-RELOCATE_RADIUS = 0.06  # [m] after a failed try, the object is looked for this far around
+RELOCATE_RADIUS = 0.04  # [m] after a failed try, the object is looked for this far around
 SAME_PLACE = 0.012  # [m] grasps closer than this (and SAME_YAW) are the same grasp
-SAME_YAW = 0.17  # [rad]
+SAME_YAW = 0.3  # [rad] (15 degrees turns the pads but 1 cm: the same place)
 # Published pad gap [m] at right_finger_bottom_joint q [rad] (shared/ref/gen3_lite.md).
 _GAP_Q = np.array([0.0, 0.106, 0.212, 0.319, 0.425, 0.531, 0.637, 0.744, 0.78])
 _GAP_M = np.array([111.6, 100.6, 89.0, 76.6, 64.1, 51.7, 34.2, 9.0, 0.0]) / 1000.0
@@ -97,7 +97,6 @@ class ObjectGeometry:
     footprint: np.ndarray = field(repr=False)  # (N, 2) points of the footprint [m]
     # (N, 3) the object's points above the table [m] (world frame)
     points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
-    top: float = 0.0  # [m] highest point above the table (robust), for the gripper body
 
     @classmethod
     def from_points(cls, points: np.ndarray, table_z: float = 0.0) -> ObjectGeometry:
@@ -137,7 +136,6 @@ class ObjectGeometry:
             height=height,
             footprint=xy,
             points=pts,
-            top=max(height, float(np.percentile(pts[:, 2], 99.5) - table_z)),
         )
 
 
@@ -168,13 +166,17 @@ class GraspPlan:
 def grasp_tcp_height(geom: ObjectGeometry, table_z: float = 0.0) -> float:
     """TCP height [m] of a top-down grasp on `geom`.
 
-    As deep as the gripper body allows (its face `BODY_CLEARANCE` above the object's top), so
-    the pads hold as much of the object as they can, and never lower than the fingertips'
-    `TABLE_CLEARANCE` above the table: flat objects are held by their lowest millimetres.
+    `GRASP_DEPTH` below the top on tall objects, the gripper body `BODY_CLEARANCE` above it,
+    and never lower than the fingertips' `TABLE_CLEARANCE` above the table: flat objects are
+    held by their lowest millimetres. (Deeper grasps on tall objects were tried: the body
+    then lands on bottle caps the camera sees too few points of.)
     """
-    lowest = table_z + TABLE_CLEARANCE + PAD_BELOW_TCP
-    deepest = table_z + geom.top - GRIPPER_BODY + BODY_CLEARANCE
-    return max(lowest, deepest)
+    tcp_z = max(
+        table_z + TABLE_CLEARANCE + PAD_BELOW_TCP,  # fingertips above the table
+        table_z + geom.height - GRASP_DEPTH,  # deep enough on tall objects
+        table_z + geom.height - GRIPPER_BODY + BODY_CLEARANCE,  # the body above the top
+    )
+    return min(tcp_z, table_z + geom.height - 0.004 + PAD_BELOW_TCP)
 
 
 def _top_grasp(
@@ -251,8 +253,8 @@ def grasp_candidates(
                     # The object's own points count too: a pad must not land on it either
                     # (an object wider than its lane says, or two objects seen as one).
                     hits = finger_collisions(plan, obst) + finger_collisions(plan, geom.points)
-                    if hits > COLLISION_POINTS:
-                        cost += 100.0 + hits / 1000.0
+                    if hits > COLLISION_POINTS:  # in the way: the least in the way first
+                        cost += 100.0 + hits / 10.0
                     for flip in (0.0, math.pi):
                         yaw = math.atan2(plan.rotation[1, 0], plan.rotation[0, 0]) + flip
                         plans.append(
@@ -262,7 +264,6 @@ def grasp_candidates(
                                 cost=cost + flip * 1e-3,
                             )
                         )  # fmt: skip
-    plans.sort(key=lambda p: p.cost)
     # Side grasp: from the arm's side, tool horizontal, pads across the object's width seen
     # along the approach; useful for tall objects far out where top-down is out of reach.
     if geom.height > 0.06:
@@ -282,11 +283,13 @@ def grasp_candidates(
                 across,
                 0.0,
                 approach_distance=SIDE_APPROACH,
-                cost=1000.0,
             )
-            # After the top grasps: from the side the arm needs low elbow poses whose joint
-            # paths often come too close to the table (measured on the bottles).
-            plans.append(side)
+            # After the clear top grasps: from the side the arm needs low elbow poses whose
+            # joint paths often come too close to the table (measured on the bottles); but
+            # before top grasps that would land on a neighbour.
+            clear = finger_collisions(side, obst) <= COLLISION_POINTS
+            plans.append(replace(side, cost=50.0 if clear else 1000.0))
+    plans.sort(key=lambda p: p.cost)
     return plans
 
 
@@ -379,6 +382,14 @@ def finger_collisions(plan: GraspPlan, obstacles: np.ndarray, table_z: float = 0
         & (z <= -GRIPPER_BODY + 0.003)
     )
     return int(np.count_nonzero(pads | body))
+
+
+def _alike(a: ObjectGeometry, b: ObjectGeometry) -> bool:
+    """Whether two views of an object agree on its size (not a neighbour, not knocked over)."""
+    return all(
+        abs(x - y) <= 0.015 + 0.25 * max(x, y)
+        for x, y in ((a.length, b.length), (a.width, b.width), (a.height, b.height))
+    )
 
 
 def _wrap(a: float) -> float:
@@ -505,8 +516,8 @@ class Grasper:
         moving: an unreachable plan is no attempt)."""
         unreachable = 0
         for plan in plans:
-            if unreachable >= MAX_IK_CHECKS:
-                break
+            if unreachable >= MAX_IK_CHECKS and plan.kind == "top":
+                continue  # the side grasp is still checked
             try:
                 self.kin.solve_ik(plan.position, plan.rotation, q_current=self._q(), rng=self._rng)
                 self.kin.solve_ik(plan.pregrasp, plan.rotation, q_current=self._q(), rng=self._rng)
@@ -550,6 +561,9 @@ class Grasper:
         try:
             new = ObjectGeometry.from_points(new_points, self.table_z)
         except GraspError:
+            return geom, obstacles
+        if not _alike(new, geom):  # a neighbour, or the object knocked over: keep the old view
+            log.info("looked again: what is there now does not look like the object")
             return geom, obstacles
         shift = float(np.hypot(new.center[0] - geom.center[0], new.center[1] - geom.center[1]))
         log.info("looked again: the object is %.1f cm from where it was", shift * 100)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from skills.grasp import (
+    COLLISION_POINTS,
     MAX_GRIP_WIDTH,
     PAD_BELOW_TCP,
     TABLE_CLEARANCE,
@@ -17,6 +18,7 @@ from skills.grasp import (
     finger_collisions,
     grasp_candidates,
     q_for_gap,
+    same_grasp,
 )
 from skills.robot import RobotClient
 from world import gripper as G
@@ -76,6 +78,67 @@ def test_neighbours_in_the_fingers_path_are_counted() -> None:
     assert finger_collisions(plan, wall) > 50
     far = wall + np.array([0.0, 0.0, 0.5])
     assert finger_collisions(plan, far) == 0
+
+
+def _cylinder_points(center, r, h, n=3000, seed=2):
+    """Points on the top and the side of an upright cylinder (world frame)."""
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(0, 2 * math.pi, n)
+    rad = np.where(rng.random(n) < 0.5, r, r * np.sqrt(rng.random(n)))
+    z = np.where(rad >= r - 1e-9, rng.uniform(0, h, n), h)
+    return np.stack([center[0] + rad * np.cos(a), center[1] + rad * np.sin(a), z], axis=1)
+
+
+def test_flat_objects_are_held_by_their_lowest_millimetres() -> None:
+    # A 4 mm key fob seen with depth noise: the measured height is well above its 4 mm.
+    pts = _box_points((0.35, 0.05), (0.07, 0.04, 0.004), yaw=0.4, n=3000)
+    pts = np.vstack([pts, _box_points((0.35, 0.05), (0.045, 0.03, 0.0065), yaw=0.4, seed=3)])
+    pts[:, 2] += np.random.default_rng(4).normal(0, 0.002, len(pts))
+    plan = grasp_candidates(ObjectGeometry.from_points(pts))[0]
+    tips = plan.position[2] - PAD_BELOW_TCP
+    assert tips == pytest.approx(TABLE_CLEARANCE, abs=1e-6), "pads as low as they go"
+    assert 0.004 - tips >= 0.002, "the pads cover at least 2 mm of the fob's edge"
+    assert plan.width == pytest.approx(0.04, abs=0.006)
+
+
+def test_grasp_steps_aside_from_a_neighbour_beside_one_pad() -> None:
+    # A glasses case; a pill bottle stands where the centre grasp's pad would come down.
+    case = _box_points((0.35, 0.0), (0.16, 0.06, 0.045), yaw=0.0)
+    centre = grasp_candidates(ObjectGeometry.from_points(case))[0]
+    pad_at = centre.position[:2] + centre.rotation[:2, 0] * (centre.opening / 2 + 0.02)
+    mug = _cylinder_points(pad_at + [0.01, 0.0], 0.02, 0.09)
+    assert finger_collisions(centre, mug) > 50, "the centre grasp would land on the mug"
+    plans = grasp_candidates(ObjectGeometry.from_points(case), obstacles=mug)
+    best = plans[0]
+    assert finger_collisions(best, mug) <= COLLISION_POINTS, "clear of the bottle"
+    assert finger_collisions(best, case) <= COLLISION_POINTS, "nor on the case itself"
+    assert not same_grasp(best, centre), "shifted along the case or turned"
+    assert best.position[2] - PAD_BELOW_TCP < 0.01
+
+
+def test_grasp_width_comes_from_the_points_in_the_pads_lane() -> None:
+    # A toothbrush-like stick: 20 cm long, 18 mm wide; the grasp closes across it.
+    pts = _box_points((0.3, -0.1), (0.2, 0.018, 0.015), yaw=1.1)
+    plan = grasp_candidates(ObjectGeometry.from_points(pts))[0]
+    assert plan.width == pytest.approx(0.018, abs=0.004)
+    assert abs(plan.rotation[:2, 0] @ [math.cos(1.1), math.sin(1.1)]) < 0.05, "across it"
+    assert plan.opening - plan.width >= 0.012
+
+
+def test_a_retry_is_a_different_grasp() -> None:
+    g = ObjectGeometry.from_points(_box_points((0.3, 0.0), (0.16, 0.06, 0.045), yaw=0.3))
+    plans = grasp_candidates(g)
+    first = plans[0]
+    assert same_grasp(first, plans[1]), "its half-turn twin puts the pads in the same place"
+    others = [p for p in plans if not same_grasp(p, first)]
+    assert others, "there is another grasp to retry with"
+    moved = np.hypot(*(others[0].position[:2] - first.position[:2]))
+    turned = abs(math.atan2(others[0].rotation[1, 0], others[0].rotation[0, 0]) - first_yaw(first))
+    assert moved > 0.012 or min(turned % math.pi, math.pi - turned % math.pi) > 0.17
+
+
+def first_yaw(plan) -> float:
+    return math.atan2(plan.rotation[1, 0], plan.rotation[0, 0])
 
 
 def test_gap_curve_matches_the_robot_model() -> None:
