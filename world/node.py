@@ -138,6 +138,8 @@ def _parse_body(query: Any) -> dict:
         body = json.loads(data)
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise BadRequest(f"request is not valid JSON: {exc}") from None
+    except RecursionError:  # "[[[[…" thousands deep: json gives up; answer, don't go silent
+        raise BadRequest("request JSON is nested too deeply; send a flat JSON object") from None
     if not isinstance(body, dict):
         raise BadRequest(f"request must be a JSON object, got {type(body).__name__}")
     return body
