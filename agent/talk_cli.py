@@ -66,8 +66,10 @@ def _say(args: argparse.Namespace) -> int:
     text = args.text
     if args.audio:
         from agent.voice import transcribe_wav
+        from memory import Memory
 
-        transcript = transcribe_wav(args.audio)
+        with Memory.open(memory_path(args.memory)) as mem:  # the grammar hears its names
+            transcript = transcribe_wav(args.audio, memory=mem)
         print(f"(heard: {transcript.text!r}, confidence {transcript.confidence:.2f})")
         if not transcript.ok:
             print("pga: I didn't catch that clearly — please say it again.")

@@ -42,6 +42,7 @@ from tui.screens import HelpScreen, PickerScreen
 from tui.screenshot import save_both
 from tui.service import ChatService
 from tui.status import StatusView
+from tui.voice import stop_speaking
 from tui.widgets import (
     CameraPane,
     ChatMessage,
@@ -249,7 +250,8 @@ class ChatApp(ChatWorkers):
             self._robot_action("show", name)
 
     def action_stop(self) -> None:
-        """Halt the arm now."""
+        """Halt the arm now (and stop speaking)."""
+        stop_speaking()
         self.say_note("Stopping the arm.")
         self._stop_service()
 

@@ -36,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--connect", default=None, metavar="ENDPOINT",
         help="use the robot node running at this Zenoh endpoint instead of starting a sim",
     )  # fmt: skip
-    chat.add_argument("--voice", action="store_true", help="speak the replies aloud")
+    chat.add_argument("--voice", action="store_true", help="speak replies aloud (Ctrl+T: talk)")
     chat.add_argument(
         "--reminiscence", type=int, default=DEFAULT_REMINISCENCE, metavar="N",
         help=f"tables to collect in the background (default {DEFAULT_REMINISCENCE}; 0: none)",

@@ -122,3 +122,13 @@ def speak(text: str) -> None:
             fn(text)
         except (OSError, PgaError) as exc:
             log.warning("could not speak: %s", exc)
+
+
+def stop_speaking() -> None:
+    """Cut off the reply being spoken, if agent.voice is speaking one."""
+    import sys
+
+    voice = sys.modules.get("agent.voice")  # not imported: nothing is being spoken
+    fn = getattr(voice, "stop", None)
+    if callable(fn):
+        fn()

@@ -80,10 +80,11 @@ class _Utterance:
     received: float = field(default_factory=time.monotonic)
 
 
-def transcribe_with_voice(wav: bytes) -> Any:
-    """Speech to text with `agent.voice.transcribe_wav`, where it is installed."""
+def transcribe_with_voice(wav: bytes, memory: Any = None) -> Any:
+    """Speech to text with `agent.voice.transcribe_wav`, where it is installed (its grammar
+    built from `memory`'s names when given)."""
     try:
-        from agent.voice import transcribe_wav  # type: ignore[attr-defined]
+        from agent.voice import transcribe_wav
     except ImportError:
         raise BadRequest(
             'this agent has no speech recognition installed (agent.voice); send {"text": …}'
@@ -91,7 +92,7 @@ def transcribe_with_voice(wav: bytes) -> Any:
     with tempfile.NamedTemporaryFile(suffix=".wav") as f:
         f.write(wav)
         f.flush()
-        return transcribe_wav(f.name)
+        return transcribe_wav(f.name, memory=memory)
 
 
 class RemoteServer:
@@ -103,7 +104,9 @@ class RemoteServer:
         self.agent = agent
         self.cfg = cfg
         self.keys = RemoteKeys(cfg.robot)
-        self.transcribe = transcribe or transcribe_with_voice
+        self.transcribe = transcribe or (
+            lambda wav: transcribe_with_voice(wav, getattr(agent, "memory", None))
+        )
         self.session: Any = None
         self.counters = {
             "answered": 0,

@@ -53,6 +53,7 @@ IPA_TO_ARPABET: dict[str, tuple[str, ...]] = {
 }  # fmt: skip
 _IGNORED = set("ˈˌ.-_ |‖'") | {"\u0303", "\u032f", "\u0361", "\u035c"}  # stress, ties, nasal
 
+_AFFRICATES = {("D", "ZH"): "JH", ("T", "SH"): "CH"}
 _SIBILANTS = frozenset({"S", "Z", "SH", "ZH", "CH", "JH"})
 _VOICELESS = frozenset({"P", "T", "K", "F", "TH"})
 
@@ -83,8 +84,16 @@ def ipa_to_arpabet(ipa: str) -> list[str]:
             if not mapped:
                 log.debug("no ARPAbet phone for IPA %r in %r", unit, ipa)
         phones.extend(mapped)
+    # an affricate written without its joiner ("dʒ", "tʃ"): one phone
+    merged: list[str] = []
+    for p in phones:
+        pair = (merged[-1], p) if merged else None
+        if pair in _AFFRICATES:
+            merged[-1] = _AFFRICATES[pair]
+        else:
+            merged.append(p)
     # "ʊ‍ɹɹ" and the like: one phone, not two
-    return [p for i, p in enumerate(phones) if i == 0 or p != phones[i - 1]]
+    return [p for i, p in enumerate(merged) if i == 0 or p != merged[i - 1]]
 
 
 def espeak_ipa(words: Sequence[str], voice: str = "en-us") -> list[str] | None:

@@ -1,0 +1,263 @@
+"""Voice: the grammar, pronunciations, endpointing, the recogniser on espeak-ng speech, the
+out-of-grammar fallback and speech out without an audio device."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from agent.intents import KnownObject, parse
+from agent.voice.audio import SAMPLE_RATE, add_noise, pad, to_wav_bytes
+from agent.voice.config import EndpointConfig
+from agent.voice.endpoint import segments
+from agent.voice.grammar import COMMAND_FORMS, Vocabulary, build_grammar
+from agent.voice.pronounce import ipa_to_arpabet, letter_to_sound, possessive, pronounce
+
+needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="no espeak-ng")
+
+KNOWN = [
+    KnownObject(1, "Alex", "sleeping pills", ("pills I take at night",)),
+    KnownObject(2, "Alex", "wallet"),
+    KnownObject(3, "Alex", "house keys", ("keys",)),
+    KnownObject(4, "Sam", "djokovic tennis ball"),  # "djokovic" is not in the dictionary
+    KnownObject(5, "Sam", "phone", ("mobile",)),
+]
+OWNERS = ["Alex", "Sam"]
+
+
+class _Flat:
+    def embed(self, texts):
+        out = np.zeros((len(texts), 4), dtype=np.float32)
+        out[:, 0] = 1.0
+        return out
+
+
+def intent_of(text: str) -> tuple:
+    it = parse(text, "Alex", KNOWN, OWNERS, encoder=_Flat())
+    return str(it.kind), it.match.name if it.match else None, it.owner
+
+
+# -- grammar and pronunciations (fast) --------------------------------------------------------
+def test_every_command_form_parses_to_its_intent() -> None:
+    fill = {"{obj}": "my wallet", "{new}": "my wallet", "{owner}": "sam", "{mine}": "mine"}
+    for kind, forms in COMMAND_FORMS.items():
+        for form in forms:
+            text = form
+            for slot, value in fill.items():
+                text = text.replace(slot, value)
+            assert intent_of(text)[0] == kind, (form, text)
+
+
+def test_grammar_accepts_whole_sentences_only() -> None:
+    g = build_grammar(Vocabulary.of(KNOWN, OWNERS, teachable=["umbrella"]))
+    assert g.accepts("bring me my wallet")
+    assert g.accepts("get sam's djokovic tennis ball")
+    assert g.accepts("where is the pills i take at night")
+    assert g.accepts("get my keys")  # the head noun of "house keys"
+    assert not g.accepts("get my djokovic")  # a partial path of the FSG search
+    assert not g.accepts("bring me my umbrella")  # nobody's umbrella is known
+    assert g.accepts("this is my umbrella")  # but it can be taught
+    assert "djokovic" in g.words and "<obj>" in g.jsgf
+
+
+def test_empty_memory_still_builds_a_grammar() -> None:
+    g = build_grammar(Vocabulary.of([], [], teachable=["wallet"]))
+    assert g.accepts("what is this") and g.accepts("this is my wallet")
+    assert not g.accepts("this is sam")  # no owners: no identify forms
+
+
+def test_ipa_maps_to_arpabet() -> None:
+    assert ipa_to_arpabet("dʒˈɒkəvˌɪtʃ") == ["JH", "AA", "K", "AH", "V", "IH", "CH"]
+    assert ipa_to_arpabet("w\u200dˈɔː\u200dl\u200dɪ\u200dt") == ["W", "AO", "L", "IH", "T"]
+    assert possessive(["S", "AE", "M"]) == ["S", "AE", "M", "Z"]
+    assert possessive(["L", "UW", "IH", "S"])[-2:] == ["IH", "Z"]
+    assert letter_to_sound("nivea")[0] == "N"
+
+
+def test_pronounce_only_missing_words() -> None:
+    known = {"sam": "S AE M", "wallet": "W AO L AH T"}
+    out = pronounce(["sam", "sam's", "wallet", "djokovic"], known.get)
+    assert out["sam's"] == "S AE M Z"
+    assert "wallet" not in out and "sam" not in out
+    assert out["djokovic"].split()[0] == "JH"
+
+
+# -- endpointing (fast) -----------------------------------------------------------------------
+def _tone_burst(seconds: float, rng: np.random.Generator) -> np.ndarray:
+    t = np.arange(int(seconds * SAMPLE_RATE)) / SAMPLE_RATE
+    env = 0.6 + 0.4 * np.sin(2 * np.pi * 3 * t) ** 2  # syllable-like loudness
+    x = 8000 * env * np.sin(2 * np.pi * 220 * t) + rng.normal(0, 300, t.size)
+    return x.astype(np.int16)
+
+
+def test_endpointer_finds_each_utterance_with_its_tail() -> None:
+    rng = np.random.default_rng(0)
+    speech = _tone_burst(1.0, rng)
+    stream = np.concatenate(
+        [pad(speech, 0.6, 0.8, level=30, rng=rng), pad(speech, 0.0, 1.0, level=30, rng=rng)]
+    )
+    chunks = [stream[i : i + 333] for i in range(0, len(stream), 333)]  # not frame-aligned
+    found = list(segments(chunks))
+    assert len(found) == 2
+    cfg = EndpointConfig()
+    for seg in found:  # all of the speech, plus pre-roll and the quiet tail
+        assert len(seg) >= len(speech) + 0.8 * cfg.hangover_s * SAMPLE_RATE
+
+
+def test_endpointer_ignores_steady_noise_and_clicks() -> None:
+    rng = np.random.default_rng(1)
+    noise = rng.normal(0, 2000, 3 * SAMPLE_RATE).astype(np.int16)
+    noise[SAMPLE_RATE : SAMPLE_RATE + 80] = 20000  # a 5 ms click
+    assert list(segments([noise])) == []
+
+
+# -- the recogniser (espeak-ng speech) --------------------------------------------------------
+@pytest.fixture(scope="module")
+def recognizer():
+    from agent.voice import Recognizer
+
+    return Recognizer(KNOWN, OWNERS)
+
+
+@needs_espeak
+def test_names_missing_from_the_dictionary_get_pronunciations(recognizer) -> None:
+    assert "djokovic" in recognizer.added_words
+    assert recognizer.update_vocabulary(KNOWN, OWNERS) is False  # unchanged: no rebuild
+    assert recognizer.update_vocabulary([*KNOWN, KnownObject(6, "Sam", "nivea cream")], OWNERS)
+    assert "nivea" in recognizer.added_words
+    recognizer.update_vocabulary(KNOWN, OWNERS)
+
+
+# Measured on this grammar (pga bench voice has the full numbers): espeak-ng speech is heard
+# right about two times in three; so these tests check that what is *trusted* is right and
+# that most of each set is heard, not that every utterance is.
+CASES = [
+    ("this is my sleeping pills", "en-us", 150),
+    ("bring me my wallet", "en-us", 150),
+    ("where is my wallet", "en+m3", 150),
+    ("get sam's djokovic tennis ball", "en+f2", 150),
+    ("is my wallet here", "en-us", 140),
+    ("what is this", "en+f2", 150),
+    ("bring me the pills i take at night", "en", 150),
+    ("give me sam's phone", "en+m3", 160),
+]
+
+
+@needs_espeak
+def test_spoken_commands_give_the_right_intent_and_object(recognizer) -> None:
+    from agent.voice import synthesize
+
+    rng = np.random.default_rng(0)
+    right = wrong = 0
+    for text, voice, speed in CASES:
+        audio = pad(synthesize(text, voice, speed), 0.2, 0.2, level=2.0, rng=rng)
+        t = recognizer.transcribe(audio)
+        if t.ok:
+            if intent_of(t.text) == intent_of(text):
+                right += 1
+            else:
+                wrong += 1
+    assert wrong <= 1, "a trusted transcript led to the wrong intent or object"
+    assert right >= len(CASES) // 2
+
+
+@needs_espeak
+def test_out_of_grammar_speech_is_not_trusted(recognizer) -> None:
+    from agent.voice import ASK_AGAIN, synthesize
+
+    trusted = 0
+    for text in ("play some music please", "what's the weather like today", "tell me a joke"):
+        t = recognizer.transcribe(pad(synthesize(text), 0.2, 0.2, level=2.0))
+        trusted += t.ok
+        if not t.ok:
+            assert t.confidence < recognizer.config.min_confidence or not t.in_grammar
+    assert trusted <= 1
+    assert "again" in ASK_AGAIN
+
+
+@needs_espeak
+def test_silence_is_not_a_command(recognizer) -> None:
+    t = recognizer.transcribe(np.zeros(SAMPLE_RATE, dtype=np.int16))
+    assert not t.ok
+
+
+@needs_espeak
+def test_stream_and_wav_file_inputs(recognizer, tmp_path) -> None:
+    import agent.voice as voice
+    from agent.voice import listen, pcm_chunks, synthesize
+
+    rng = np.random.default_rng(2)
+    one = pad(synthesize("bring me my wallet"), 0.5, 0.0, level=2.0, rng=rng)
+    two = pad(synthesize("stop", "en+m3"), 0.8, 1.0, level=2.0, rng=rng)
+    raw = np.concatenate([one, two]).astype("<i2").tobytes()
+    heard = list(listen(pcm_chunks(raw), recognizer))
+    assert len(heard) == 2
+    assert all(h.decode_s < 2.0 for h in heard)
+    wav = tmp_path / "get.wav"
+    wav.write_bytes(to_wav_bytes(add_noise(synthesize("get my wallet"), 20.0, rng)))
+    t = voice.transcribe_wav(wav, objects=KNOWN, owners=OWNERS)
+    assert hasattr(t, "ok") and isinstance(t.text, str)
+
+
+@pytest.mark.slow
+@needs_espeak
+def test_voices_speeds_and_noise(recognizer) -> None:
+    from agent.voice import synthesize
+
+    rng = np.random.default_rng(3)
+    right = total = wrong = 0
+    for text, _, _ in CASES:
+        for voice in ("en-us", "en", "en+m3", "en+f2"):
+            for speed, snr in ((130, None), (175, 10.0)):
+                audio = synthesize(text, voice, speed)
+                if snr is not None:
+                    audio = add_noise(audio, snr, rng)
+                t = recognizer.transcribe(pad(audio, 0.2, 0.2, level=2.0, rng=rng))
+                total += 1
+                ok_right = t.ok and intent_of(t.text) == intent_of(text)
+                right += ok_right
+                wrong += t.ok and not ok_right
+    assert right / total >= 0.5
+    assert wrong / total <= 0.2
+
+
+# -- speech out -------------------------------------------------------------------------------
+def test_speak_without_an_audio_device_is_silent(monkeypatch) -> None:
+    from agent.voice import Speaker, short_version
+
+    s = Speaker()
+    monkeypatch.setattr(s, "_open", lambda: False)
+    assert s.speak("I've put **your wallet** on the table (left side).") is False
+    s.stop()  # stopping with nothing playing is fine
+    assert short_version("Found **it** (the blue one). It's here. " + "x " * 200).startswith(
+        "Found it. It's here."
+    )
+
+
+def test_speak_here_does_not_raise() -> None:
+    import agent.voice as voice
+
+    assert voice.speak("hello") in (True, False)
+    voice.stop()
+
+
+def test_no_microphone_says_type_instead(monkeypatch) -> None:
+    import importlib
+
+    listen_mod = importlib.import_module("agent.voice.listen")
+
+    class _SD:
+        class PortAudioError(Exception):
+            pass
+
+        @staticmethod
+        def query_devices(kind=None):
+            raise ValueError("no input device")
+
+    import sys
+
+    monkeypatch.setitem(sys.modules, "sounddevice", _SD)
+    with pytest.raises(listen_mod.NoMicrophone, match="type instead"):
+        listen_mod.open_microphone()
