@@ -71,9 +71,16 @@ def main(argv: Sequence[str]) -> int:
     for name, m in (("pga", pga), ("passive", passive), ("pga_no_head", raw)):
         for k, v in m.items():
             metrics[f"{name}_{k}"] = round(v, 4) if isinstance(v, float) else v
-    for k, v in scale.items():
-        if isinstance(v, int | float):
-            metrics[f"scale_{k}"] = round(float(v), 4)
+    ref = scale.get("reference", {})
+    if ref:
+        metrics["scale_5000_reference_seconds"] = round(ref["reference_time_s"], 2)
+        metrics["scale_5000_vectorised_seconds"] = round(ref["vectorised_time_s"]["median"], 4)
+        metrics["scale_5000_speedup"] = round(ref["speedup"], 1)
+        metrics["scale_5000_labels_agree"] = int(bool(ref["labels_agree"]))
+        metrics["scale_5000_inplace_disagreement"] = round(ref["inplace_disagreement"], 4)
+    for size, m in scale.get("sizes", {}).items():
+        metrics[f"scale_{size}_seconds"] = round(m["time_s"]["median"], 2)
+        metrics[f"scale_{size}_peak_mb"] = round(m["peak_rss_mb"], 1)
     targets = {
         "pga_accuracy": results.Target(">=", 0.90),
         "pga_invalid_rate": results.Target("<=", 0.005),
@@ -95,7 +102,9 @@ def main(argv: Sequence[str]) -> int:
         "propagated labels. The paper reports 79.4 % accuracy and 0.07 % invalid for PGA, 64.5 % "
         "and 83.7 % for PassivePGA. pga_no_head: PGA on the stored embeddings without the "
         "instance head (`agent/head.py`). Scale: synthetic embeddings, "
-        "see `benchmarks/propagation_scale.py` (dimension per size is in the JSON)."
+        "see `benchmarks/propagation_scale.py`: 5,000 nodes for the reference-vs-vectorised "
+        "ratio, 100,000 nodes at 1280 dimensions and 1,000,000 at 256 (the instance head's "
+        "output, what propagation compares); time = median of repeats, peak = process RSS."
     )
     res = results.BenchResult("propagation", args.seed, metrics, targets, notes,
                               details={"pga": pga, "passive": passive, "pga_no_head": raw,
