@@ -46,6 +46,37 @@ def score_home(home, views: bool, threshold: float | None, head: bool = True) ->
     return out
 
 
+SWEEP = tuple(round(0.30 + 0.05 * k, 2) for k in range(14))  # 0.30 .. 0.95
+
+
+def threshold_sweep(home, thresholds: Sequence[float] = SWEEP) -> dict:
+    """PGA at fixed thresholds, with and without the head: whether *any* threshold separates
+    an object's appearances from its look-alikes (a diagnostic of the features, not a tuning
+    step — the product calibrates without truth)."""
+    from agent.learning import propagate_labels, propagation_embeddings
+    from benchmarks.home import true_labels
+    from memory import Memory
+    from skills.propagate import PropagationConfig, propagation_metrics
+
+    out: dict[str, list] = {}
+    with Memory.open(home.memory_dir) as mem:
+        table = mem.node_table(encoder_id=home.encoder_id)
+        truth, is_object = true_labels(home, table)
+        for head in (True, False):
+            emb = propagation_embeddings(table, head)
+            rows = []
+            for t in thresholds:
+                cfg = PropagationConfig(threshold=float(t))
+                res = propagate_labels(table, emb, cfg, True, False, head)
+                prop = res.sources == "propagated"
+                m = propagation_metrics(res.labels, truth, is_object, prop, table.fixed).flat()
+                rows.append({"threshold": float(t), "propagated": int(prop.sum()),
+                             **{k: round(float(m[k]), 4) for k in
+                                ("accuracy", "coverage_mean", "invalid_rate")}})  # fmt: skip
+            out["head" if head else "no_head"] = rows
+    return out
+
+
 def main(argv: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog="pga bench propagation", description=__doc__)
     parser.add_argument("--household", default="demo")
@@ -62,9 +93,10 @@ def main(argv: Sequence[str]) -> int:
     from benchmarks.propagation_scale import scale_benchmark
 
     home = build_home(args.household, n=args.n, seed=args.seed)
-    pga = score_home(home, views=True, threshold=args.threshold)
-    passive = score_home(home, views=False, threshold=args.threshold)
+    sweep = threshold_sweep(home)
     raw = score_home(home, views=True, threshold=args.threshold, head=False)
+    passive = score_home(home, views=False, threshold=args.threshold)
+    pga = score_home(home, views=True, threshold=args.threshold)  # last: the memory keeps it
     sizes = tuple(int(s) for s in args.scale.split(",") if s)
     scale = scale_benchmark(sizes=sizes, seed=args.seed) if sizes else {}
     metrics: dict[str, float] = {}
@@ -81,6 +113,9 @@ def main(argv: Sequence[str]) -> int:
     for size, m in scale.get("sizes", {}).items():
         metrics[f"scale_{size}_seconds"] = round(m["time_s"]["median"], 2)
         metrics[f"scale_{size}_peak_mb"] = round(m["peak_rss_mb"], 1)
+    for name, rows in sweep.items():
+        accs = [r["accuracy"] for r in rows if r["propagated"] >= 20]
+        metrics[f"sweep_{name}_best_accuracy"] = round(max(accs), 4) if accs else float("nan")
     targets = {
         "pga_accuracy": results.Target(">=", 0.90),
         "pga_invalid_rate": results.Target("<=", 0.005),
@@ -101,14 +136,17 @@ def main(argv: Sequence[str]) -> int:
         "labels on boxes that are not one object (background, merged, part), as a fraction of "
         "propagated labels. The paper reports 79.4 % accuracy and 0.07 % invalid for PGA, 64.5 % "
         "and 83.7 % for PassivePGA. pga_no_head: PGA on the stored embeddings without the "
-        "instance head (`agent/head.py`). Scale: synthetic embeddings, "
+        "instance head (`agent/head.py`). sweep_*_best_accuracy: the best accuracy of PGA at any "
+        "fixed threshold 0.30-0.95 with >= 20 propagated labels (truth picks it, so it is an "
+        "upper bound of what a threshold can do with these features; the rows are in the JSON). "
+        "Scale: synthetic embeddings, "
         "see `benchmarks/propagation_scale.py`: 5,000 nodes for the reference-vs-vectorised "
         "ratio, 100,000 nodes at 1280 dimensions and 1,000,000 at 256 (the instance head's "
         "output, what propagation compares); time = median of repeats, peak = process RSS."
     )
     res = results.BenchResult("propagation", args.seed, metrics, targets, notes,
                               details={"pga": pga, "passive": passive, "pga_no_head": raw,
-                                       "scale": scale})  # fmt: skip
+                                       "sweep": sweep, "scale": scale})  # fmt: skip
     path = results.write(res, command_line("propagation", argv))
     for k, v in metrics.items():
         print(f"{k:>40}: {v}")
