@@ -132,11 +132,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command in ("robot", "remember", "teach", "train", "say", "script", "chat", "serve"):
         _offscreen_gl()
     handler: Handler = args.func
-    from skills.errors import PgaError  # light: no heavy imports
+    from memory.errors import MemoryStoreError  # light: no heavy imports
+    from skills.errors import PgaError
 
     try:
         return handler(args)
-    except PgaError as exc:
+    except (PgaError, MemoryStoreError) as exc:  # a damaged or newer memory: say so, exit
         print(f"pga: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

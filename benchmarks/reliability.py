@@ -120,6 +120,8 @@ def run_fuzz(utterances: int, payloads: int) -> tuple[dict, dict]:
 def run_db() -> tuple[dict, dict]:
     """A corrupt and a newer-version database: a clear error, the file byte for byte kept,
     `pga memory check` exits non-zero with the reason."""
+    import numpy as np
+
     from memory import Memory, MemoryCorruptError, MemoryVersionError
 
     work = Path(tempfile.mkdtemp(prefix="pga-db-"))
@@ -131,8 +133,8 @@ def run_db() -> tuple[dict, dict]:
                 mem.ensure_user("Alex")
             db = root / "memory.sqlite3"
             if case == "corrupt":
-                data = bytearray(db.read_bytes())
-                data[len(data) // 2 : len(data) // 2 + 512] = b"\xff" * 512
+                data = bytearray(db.read_bytes())  # garbage after the first two pages
+                data[4096 * 2 :] = np.random.default_rng(0).bytes(len(data) - 4096 * 2)
                 db.write_bytes(bytes(data))
             else:
                 with sqlite3.connect(db) as conn:
@@ -145,7 +147,7 @@ def run_db() -> tuple[dict, dict]:
             except (MemoryCorruptError, MemoryVersionError) as exc:
                 error = f"{exc.__class__.__name__}: {exc}"
             cli = subprocess.run(
-                [sys.executable, "-m", "agent.cli", "memory", "check", "--memory", str(root)],
+                [sys.executable, "-m", "agent.cli", "memory", "--memory", str(root), "check"],
                 capture_output=True,
                 text=True,
             )
