@@ -21,6 +21,7 @@ from skills.errors import PgaError
 log = logging.getLogger(__name__)
 
 QUICK_TIMEOUT = 2.0  # [s] state, description, stop, camera: a live node answers in ms
+CAMERA_TIMEOUT = 10.0  # [s] a software-rendered frame on a loaded 2-core machine can take seconds
 GRIPPER_TIMEOUT = 6.0  # [s] the node gives the fingers up to 2 s of sim time
 SIM_TIMEOUT = 30.0  # [s] a table reset settles physics (and may rebuild the model)
 TRAJECTORY_MARGIN = 10.0  # [s] added to a trajectory's duration before giving up
@@ -179,7 +180,10 @@ class RobotClient:
                 raise self._unavailable(f"no reply within {timeout:.1f} s")
             time.sleep(POLL)
         if reply.ok is None:
-            raise RobotError(_error_text(reply.err.payload.to_bytes()))
+            text = _error_text(reply.err.payload.to_bytes())
+            if text == "Timeout":  # Zenoh's own answer: the node took longer than `timeout`
+                raise self._unavailable(f"{key} took longer than {timeout:.1f} s")
+            raise RobotError(text)
         return reply.ok
 
     def _get_json(self, key: str, body: dict | None, timeout: float, **kw: Any) -> dict:
@@ -216,7 +220,7 @@ class RobotClient:
 
     def camera(self) -> P.RGBDFrame:
         """One RGB-D frame from the robot's camera."""
-        sample = self._get(self.keys.camera, None, QUICK_TIMEOUT * 2)
+        sample = self._get(self.keys.camera, None, CAMERA_TIMEOUT)
         try:
             meta = json.loads(sample.attachment.to_bytes())
             data = sample.payload.to_bytes()
