@@ -65,6 +65,7 @@ class Agent:
         self._text = None
         self._grasper = None
         self._stop = threading.Event()
+        self._proto_cache: tuple | None = None
         self.turn = 0
         self.robot_lost: str | None = None  # why the robot went away (None: it is there)
         self._needs_recovery = False  # the robot came back: home the arm before using it
@@ -247,7 +248,42 @@ class Agent:
         return f"{self.memory.get_user(o.owner).name}'s {o.name}"
 
     def ground_object(self, obs, object_id: int):
-        return self.grounder().ground(obs.features, self.text.embed_one(self.indicator(object_id)))
+        """Ground the person's object: the grounder's answer, with proposals that look more
+        like another of the memory's objects pushed down (`agent.head.penalise_lookalikes`)."""
+        from agent.head import penalise_lookalikes, project
+        from skills.ground import grounding_from_probs
+
+        model = self.grounder()
+        g = model.ground(obs.features, self.text.embed_one(self.indicator(object_id)))
+        ids, protos, weights = self._prototypes()
+        if object_id not in ids or len(ids) < 2 or len(obs.proposals) == 0:
+            return g
+        z = project(np.asarray(obs.features.visual, dtype=np.float32), weights)
+        probs = penalise_lookalikes(g.probs, z, protos, ids.index(object_id))
+        return grounding_from_probs(probs, model.threshold)
+
+    def _prototypes(self):
+        """(object ids, (K, H) unit means of their taught + view nodes through the instance
+        head, the head's weights); cached until the memory's labels change."""
+        from agent.head import load_head, project
+
+        table = self.memory.node_table(encoder_id=self.encoder.encoder_id)
+        mine = np.isin(table.sources, ("taught", "view")) & (table.labels >= 0)
+        key = (len(table), tuple(table.ids[mine].tolist()), tuple(table.labels[mine].tolist()))
+        if self._proto_cache is not None and self._proto_cache[0] == key:
+            return self._proto_cache[1]
+        weights = load_head(self.encoder.encoder_id)
+        ids = sorted({int(v) for v in table.labels[mine]})
+        rows = np.flatnonzero(mine)
+        emb = project(np.asarray(table.embeddings(), dtype=np.float32)[rows], weights)
+        labels = table.labels[rows]
+        protos = np.zeros((len(ids), emb.shape[1] if len(emb) else 1), dtype=np.float32)
+        for k, oid in enumerate(ids):
+            p = emb[labels == oid].mean(axis=0)
+            protos[k] = p / max(float(np.linalg.norm(p)), 1e-9)
+        value = (ids, protos, weights)
+        self._proto_cache = (key, value)
+        return value
 
     def ground_text(self, obs, text: str, personal: bool = False):
         model = self.grounder() if personal else self.generic
@@ -266,6 +302,7 @@ class Agent:
         """Pick proposal `index` and hand it over (or put it back). Returns the PickResult."""
         from agent.events import GraspResult
         from skills.grasp import GraspError
+        from skills.robot import MotionStopped
 
         self.ensure_robot()
         self.bus.publish(Motion("moving", f"fetching {name}", turn=self.turn))
@@ -283,6 +320,8 @@ class Agent:
         self.bus.publish(GraspResult(True, name, attempts=result.attempts, turn=self.turn))
         if progress:
             progress(0.7, "bringing it over")
+        if self.stopping:  # stopped between the lift and the way to the tray: hold still
+            raise MotionStopped("stopped by request")
         try:
             if self.config.hand_over:
                 self.grasper.hand_over(result)

@@ -83,12 +83,16 @@ class DialogueManager:
             log.exception("could not parse %r", text[:80])
             intent = None
             failure = f"Sorry, I couldn't understand that ({exc.__class__.__name__})."
-        if intent is not None and intent.kind in ("stop", "cancel") and self.state == State.BUSY:
+        working = self.state == State.BUSY or self._lock.locked()
+        if intent is not None and intent.kind in ("stop", "cancel") and working:
+            # Any turn in progress, even one still looking before the arm moves: it gives
+            # up at its next step (the flag is cleared only when the next turn starts).
             agent.stop()
             return self._say(["Stopping."])
         if not self._lock.acquire(blocking=False):
             return self._say(["I'm still busy with the last request — say *stop* to interrupt."])
         try:
+            agent.clear_stop()
             agent.turn += 1
             self.last_intent = intent
             if intent is None:
@@ -146,12 +150,11 @@ class DialogueManager:
         )
 
     def _busy(self, task: str):
-        agent, state = self.agent, self
+        state = self
 
         class _Busy:
             def __enter__(self):
                 state.state = State.BUSY
-                agent.clear_stop()
                 state._status()
 
             def __exit__(self, *exc):
@@ -433,6 +436,8 @@ class DialogueManager:
                     self.agent.show_image(obs, [(index, f"{whose} {name}")], "it moved")
                     self.last = LastAnswer(obs, object_id, index, -1 if runner is None else runner,
                                            "fetch")  # fmt: skip
+                if self.agent.stopping:  # "stop" came while it was still looking
+                    raise MotionStopped("stopped by request")
                 self.agent.fetch(obs, index, name, progress=self._progress("fetch"))
             except MotionStopped as exc:
                 if "stopped by request" in str(exc) or self.agent.stopping:

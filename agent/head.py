@@ -35,6 +35,33 @@ def project(emb: np.ndarray, weights: np.ndarray | None) -> np.ndarray:
     return (z / np.maximum(np.linalg.norm(z, axis=1, keepdims=True), 1e-9)).astype(np.float32)
 
 
+LOOKALIKE_WEIGHT = 8.0  # log-probability per unit of similarity margin (see below)
+
+
+def penalise_lookalikes(
+    probs: np.ndarray, z: np.ndarray, prototypes: np.ndarray, target: int
+) -> np.ndarray:
+    """Grounding probabilities (N + 1,) re-weighted by what the memory knows of the person's
+    *other* objects: a proposal that looks more like another known object (its head-space
+    similarity to that object's taught and view crops is higher than to the target's) loses
+    LOOKALIKE_WEIGHT × the margin in log-probability; the others and "not here" keep theirs.
+
+    `z`: (N, H) the proposals through the head; `prototypes`: (K, H) unit means of each known
+    object's taught and view nodes; `target`: the row of the object asked for. Telling "my
+    vitamins" from "my sleeping pills" this way needs no propagated labels, which look-alikes
+    make unreliable; it never boosts a proposal, so it cannot make an absent object present.
+    """
+    if len(prototypes) < 2 or len(z) == 0:
+        return probs
+    s = z @ prototypes.T  # (N, K)
+    others = np.delete(s, target, axis=1).max(axis=1)
+    margin = np.minimum(s[:, target] - others, 0.0)
+    logits = np.log(np.maximum(np.asarray(probs, dtype=np.float64), 1e-12))
+    logits[:-1] += LOOKALIKE_WEIGHT * margin
+    e = np.exp(logits - logits.max())
+    return (e / e.sum()).astype(np.float32)
+
+
 def load_head(encoder_id: str, path: Path = HEAD_PATH) -> np.ndarray | None:
     """The head for this encoder, or None (propagation then uses the raw embeddings)."""
     if not path.exists():

@@ -151,6 +151,20 @@ class Grounding:
         return float(self.probs[-1])
 
 
+def grounding_from_probs(probs: np.ndarray, threshold: float) -> Grounding:
+    """The answer for (N + 1,) probabilities: the best proposal, or NOT_HERE when the "not
+    here" slot wins or the best is below `threshold`."""
+    n = len(probs) - 1
+    order = np.argsort(-probs[:n], kind="stable")
+    best = int(order[0]) if n else NOT_HERE
+    runner = int(order[1]) if n > 1 else NOT_HERE
+    p_best = float(probs[best]) if n else float(probs[-1])
+    p_run = float(probs[runner]) if runner != NOT_HERE else 0.0
+    if n == 0 or probs[-1] >= p_best or p_best < threshold:
+        return Grounding(probs, NOT_HERE, float(probs[-1]), best, p_best - p_run)
+    return Grounding(probs, best, p_best, runner, p_best - p_run)
+
+
 @dataclass
 class TrainExample:
     """One Eq. 3 term: a frame's candidates, an utterance, and the right answer."""
@@ -288,16 +302,7 @@ class Grounder:
         return torch.softmax(logits, dim=0).numpy()
 
     def ground(self, frame: FrameInput, text: np.ndarray) -> Grounding:
-        probs = self.probabilities(frame, text)
-        n = len(frame)
-        order = np.argsort(-probs[:n], kind="stable")
-        best = int(order[0]) if n else NOT_HERE
-        runner = int(order[1]) if n > 1 else NOT_HERE
-        p_best = float(probs[best]) if n else float(probs[-1])
-        p_run = float(probs[runner]) if runner != NOT_HERE else 0.0
-        if n == 0 or probs[-1] >= p_best or p_best < self.threshold:
-            return Grounding(probs, NOT_HERE, float(probs[-1]), best, p_best - p_run)
-        return Grounding(probs, best, p_best, runner, p_best - p_run)
+        return grounding_from_probs(self.probabilities(frame, text), self.threshold)
 
     # -- training ----------------------------------------------------------------------------
     def fit(
