@@ -23,6 +23,10 @@
 (regex that must NOT match), `intent` (kind), `grounded` (name of the object the answer was
 about), `held` (instance on the handover tray or in the gripper; `none` for nothing),
 `speaker`. `pga script` prints each turn and exits non-zero at the first unmet expectation.
+
+A script may carry `known_limit: "why"` at the top: a behaviour the agent is expected to get
+wrong for now (the reason is printed); the test suite reports it as an expected failure, and
+as a failure once it starts to pass, so the note is removed when the limit is fixed.
 """
 
 from __future__ import annotations
@@ -155,6 +159,8 @@ def run_script(path: str | Path, echo=print, as_json: bool = False) -> list[Turn
     from agent.service import AgentService, ServiceConfig
 
     script = load_script(path)
+    if script.get("known_limit") and not as_json:
+        echo(f"(known limit: {script['known_limit']})")
     household = str(script.get("household", "demo"))
     n = int(script.get("reminiscence", 40))
     config = AgentConfig(**{k: v for k, v in (script.get("config") or {}).items()})

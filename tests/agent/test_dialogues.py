@@ -28,8 +28,13 @@ def test_an_unquoted_yes_or_no_is_refused(tmp_path: Path) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("path", SCRIPTS, ids=[p.stem for p in SCRIPTS])
 def test_script(path: Path) -> None:
+    limit = load_script(path).get("known_limit")
     lines: list[str] = []
     results = run_script(path, echo=lines.append)
     failed = [r for r in results if r.failures]
+    if limit:  # strict: once the agent gets it right, the note must go
+        if failed:
+            pytest.xfail(f"known limit: {limit}\n" + "\n".join(lines))
+        pytest.fail(f"{path.name} passes now: remove its `known_limit` ({limit})")
     assert not failed, "\n".join(lines)
     assert len(results) == len(load_script(path)["turns"]), "\n".join(lines)

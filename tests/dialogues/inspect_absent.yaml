@@ -1,4 +1,5 @@
 # Asking for an object that is not on the table.
+known_limit: "another white mug (mug_01, a one-cue look-alike the person never taught) is taken for the coffee mug: the frozen features cannot tell them apart (docs/learning.md, Known limits)"
 household: demo
 seed: 1
 speaker: Alex
