@@ -27,6 +27,8 @@ from agent.phrases import HELP, owner_phrase, place_words
 
 log = logging.getLogger(__name__)
 
+BACKGROUND_WAIT_S = 120.0  # [s] a turn waits this long for background re-learning to finish
+
 
 class State(StrEnum):
     IDLE = "idle"
@@ -64,6 +66,7 @@ class DialogueManager:
         self.pending: Pending | None = None
         self.last: LastAnswer | None = None
         self._lock = threading.Lock()
+        self.background: str | None = None  # what background work holds the lock, if any
         self.last_intent = None
         self.last_grounded: str | None = None  # name of the object last grounded
         self.notices: list[str] = []  # said before the next reply (e.g. after a crash)
@@ -89,7 +92,7 @@ class DialogueManager:
             # up at its next step (the flag is cleared only when the next turn starts).
             agent.stop()
             return self._say(["Stopping."])
-        if not self._lock.acquire(blocking=False):
+        if not self._lock.acquire(blocking=False) and not self._wait_for_background():
             return self._say(["I'm still busy with the last request — say *stop* to interrupt."])
         try:
             agent.clear_stop()
@@ -105,6 +108,16 @@ class DialogueManager:
         finally:
             self._lock.release()
             self._status()
+
+    def _wait_for_background(self) -> bool:
+        """When the lock is held by background learning (not by another person's request),
+        wait for it to finish, saying so, instead of turning the person away."""
+        if not self.background:
+            return False
+        self.agent.bus.publish(
+            Progress("relearn", 0.5, f"one moment — {self.background}", turn=self.agent.turn)
+        )
+        return self._lock.acquire(timeout=BACKGROUND_WAIT_S)
 
     def _failed(self, intent, exc: Exception) -> list[str]:
         """The reply to a turn that raised: what went wrong, in a sentence."""

@@ -190,10 +190,12 @@ class AgentService:
             return
         if not dm._lock.acquire(timeout=60):
             return
+        dm.background = "I'm finishing what I learned from my new pictures"
         try:
             agent.relearn()
             self.bus.publish(MemoryChanged("model"))
         except Exception:
             log.exception("background re-learning failed")
         finally:
+            dm.background = None
             dm._lock.release()

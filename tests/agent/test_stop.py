@@ -67,3 +67,27 @@ def test_stop_while_the_fetch_is_still_looking_stops_it() -> None:
     assert agent.stopped_when_released is True  # the flag survived until the turn's next step
     dm.handle("what do you know?")  # the next turn starts afresh
     assert not agent.stopping
+
+
+def test_a_turn_waits_for_background_learning_instead_of_refusing() -> None:
+    agent = LookingAgent()
+    events: list = []
+    agent.bus = SimpleNamespace(publish=events.append)
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    dm._lock.acquire()  # as AgentService._relearn_in_background does
+    dm.background = "I'm finishing what I learned from my new pictures"
+    threading.Timer(0.3, dm._lock.release).start()
+    replies = dm.handle("what do you know?")
+    assert not any("still busy" in r.text for r in replies)
+    assert any(getattr(e, "task", "") == "relearn" for e in events)
+
+
+def test_a_turn_during_another_request_is_still_refused() -> None:
+    agent = LookingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    dm._lock.acquire()  # someone else's request, not background work
+    try:
+        replies = dm.handle("what do you know?")
+    finally:
+        dm._lock.release()
+    assert any("still busy" in r.text for r in replies)
