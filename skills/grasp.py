@@ -64,6 +64,7 @@ COLLISION_POINTS = 12  # more neighbour points than this in the fingers' path: a
 PATH_MARGIN = 0.005  # [m] the fingers' path is widened by this (depth noise, hidden sides)
 LANE_MARGIN = 0.005  # [m] the object's points this far beside the pads count for the width
 MIN_LANE_POINTS = 15  # fewer of the object's points in the pads' lane: nothing to hold there
+LANE_GAP = 0.006  # [m] a gap this wide between the object's points in the lane ends it
 SHIFT_STEP = 0.02  # [m] grasps shifted along the object by multiples of this ...
 MAX_SHIFT = 0.06  # [m] ... up to this ...
 MAX_SHIFT_FRACTION = 0.3  # ... and this fraction of its length (the centre of mass)
@@ -202,8 +203,8 @@ def _top_grasp(
         sel = (np.abs(b) <= PAD_HALF_WIDTH + LANE_MARGIN) & (pts[:, 2] > pad_bottom + 0.001)
         if sel.sum() < MIN_LANE_POINTS:
             return None
-        lo, hi = np.percentile(a[sel], [1, 99])
-        width, offset = float(hi - lo), float(hi + lo) / 2
+        lo, hi = lane_extent(a[sel])
+        width, offset = hi - lo, (hi + lo) / 2
     if not MIN_GRIP_WIDTH <= width <= MAX_GRIP_WIDTH:
         return None
     at = center + close * offset
@@ -216,6 +217,22 @@ def _top_grasp(
         0.0,
         margin=min(margin, max(_GAP_M[0] - width, 0.0)),
     )
+
+
+def lane_extent(along: np.ndarray) -> tuple[float, float]:
+    """The extent [m] of the object's points along the closing direction, in the pads' lane.
+
+    From the median outwards for as long as the points are contiguous (no gap wider than
+    `LANE_GAP`): an edge a neighbour half hides in front of the camera keeps its few points,
+    where a percentile would cut them and the pads would land on the object's edge.
+    """
+    a = np.sort(np.asarray(along, dtype=float))
+    mid = len(a) // 2
+    gaps = np.flatnonzero(np.diff(a) > LANE_GAP)  # a gap between a[i] and a[i + 1]
+    below, above = gaps[gaps < mid], gaps[gaps >= mid]
+    lo = a[below[-1] + 1] if len(below) else a[0]
+    hi = a[above[0]] if len(above) else a[-1]
+    return float(lo), float(hi)
 
 
 def grasp_candidates(

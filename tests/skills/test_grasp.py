@@ -17,6 +17,7 @@ from skills.grasp import (
     ObjectGeometry,
     finger_collisions,
     grasp_candidates,
+    lane_extent,
     q_for_gap,
     same_grasp,
 )
@@ -123,6 +124,18 @@ def test_grasp_width_comes_from_the_points_in_the_pads_lane() -> None:
     assert plan.width == pytest.approx(0.018, abs=0.004)
     assert abs(plan.rotation[:2, 0] @ [math.cos(1.1), math.sin(1.1)]) < 0.05, "across it"
     assert plan.opening - plan.width >= 0.012
+
+
+def test_a_half_hidden_edge_still_counts_for_the_width() -> None:
+    # A wallet 85 mm across whose near edge a neighbour hides: few points there, but contiguous.
+    rng = np.random.default_rng(5)
+    dense = rng.uniform([-0.03, -0.05], [0.0425, 0.05], size=(3000, 2))
+    sparse = rng.uniform([-0.0425, -0.05], [-0.03, 0.05], size=(40, 2))
+    xy = np.vstack([dense, sparse])
+    lo, hi = lane_extent(xy[:, 0])
+    assert lo == pytest.approx(-0.0425, abs=0.003) and hi == pytest.approx(0.0425, abs=0.002)
+    stray = np.append(xy[:, 0], [0.07, 0.071])  # a few points 3 cm off: not the object
+    assert lane_extent(stray)[1] == pytest.approx(0.0425, abs=0.002)
 
 
 def test_a_retry_is_a_different_grasp() -> None:
