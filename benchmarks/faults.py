@@ -9,6 +9,7 @@ recovered (a next turn that needs the robot works and the arm is at home, still)
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import shutil
@@ -21,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from benchmarks.crash import HOME_TOLERANCE, base_memory
+
+log = logging.getLogger(__name__)
 
 TARGET = ("mug_03", "coffee mug")  # Alex's, in the base memory
 TABLE_SEED = 60_000  # first table seed tried
@@ -161,11 +164,21 @@ class FaultRig:
             time.sleep(0.005)
         return False
 
-    def at_home(self) -> bool:
-        state = self.svc.robot.state()
+    def at_home(self, settle_s: float = 5.0) -> bool:
+        """The arm at home, still and empty — allowing `settle_s` for the last motion's end
+        to reach the state stream (a loaded machine lags)."""
         home = self.svc.agent.grasper.home
-        err = max(abs(a - b) for a, b in zip(state.q, home, strict=True))
-        return err <= HOME_TOLERANCE and not state.moving and not state.holding
+        deadline = time.monotonic() + settle_s
+        while True:
+            state = self.svc.robot.state()
+            err = max(abs(a - b) for a, b in zip(state.q, home, strict=True))
+            if err <= HOME_TOLERANCE and not state.moving and not state.holding:
+                return True
+            if time.monotonic() > deadline:
+                log.info("not at home: joint error %.3f rad, moving %s, holding %s",
+                         err, state.moving, state.holding)  # fmt: skip
+                return False
+            time.sleep(0.1)
 
     def recovers(self) -> tuple[bool, str]:
         """A turn that needs the robot works again, and the arm ends at home."""

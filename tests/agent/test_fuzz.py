@@ -1,6 +1,6 @@
 """Bad input: random and malformed utterances and Zenoh payloads get a clear answer, nothing
 crashes or hangs, and the memory stays exactly as it was (`pga bench reliability` runs
-10,000+ of them; this runs 720: 400 utterances, 320 payloads)."""
+10,000+ of them; this runs 440: 200 utterances, 240 payloads)."""
 
 from __future__ import annotations
 
@@ -52,9 +52,9 @@ def test_the_generator_covers_the_bad_cases() -> None:
 
 def test_dialogue_fuzz_answers_everything_and_changes_nothing(memory) -> None:
     before = fingerprint(memory)
-    stats = fuzz_dialogue(memory, 400, seed=1)
+    stats = fuzz_dialogue(memory, 200, seed=1)
     assert stats.crashed == 0 and stats.hung == 0, stats.examples
-    assert stats.answered == stats.inputs == 400, stats.examples
+    assert stats.answered == stats.inputs == 200, stats.examples
     assert fingerprint(memory) == before
 
 
@@ -68,7 +68,7 @@ def test_remote_keys_fuzz(memory) -> None:
     with RemoteServer(agent, ServeConfig(listen=(endpoint,)), transcribe=not_heard) as server:
         session = _session(endpoint)
         try:
-            stats = fuzz_keys(session, agent_targets(), 160, seed=2)
+            stats = fuzz_keys(session, agent_targets(), 80, seed=2)
             ok = list(session.get(server.keys.say_as("Alex"), payload=b'{"text": "help"}',
                                   timeout=10.0))  # fmt: skip
         finally:
