@@ -280,6 +280,7 @@ class _Sub:
             "boxes",
             "labels",
             "sources",
+            "encoder_ids",
             "confidences",
             "is_initial",
         ):
