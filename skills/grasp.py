@@ -440,7 +440,11 @@ class Grasper:
 
     # -- motion helpers ----------------------------------------------------------------------
     def _q(self) -> np.ndarray:
-        return np.asarray(self.robot.state().q, dtype=float)
+        """The arm's measured joint angles, within the limits: pressed against something at a
+        joint limit the physics overshoots it by a few microradians, which the planners
+        refuse as a start."""
+        lim = self.kin.limits
+        return np.clip(np.asarray(self.robot.state().q, dtype=float), lim.lower, lim.upper)
 
     def move_to(self, position: np.ndarray, rotation: np.ndarray | None, free_yaw: bool = False):
         traj = plan_pose_move(
