@@ -121,13 +121,7 @@ def add_parsers(sub: Any, endpoint: str | None = None, robot: str = "sim") -> No
     )
     common.add_argument("--user", required=True, help="your user name on the service")
     common.add_argument("--robot", default=robot, help="robot name (default: sim)")
-    common.add_argument(
-        "--password-file", type=Path, help="a file whose first line is your password"
-    )
-    common.add_argument("--ask-password", action="store_true", help="ask for the password")
-    common.add_argument("--tls-cert", type=Path, help="your device certificate (NAME.pem)")
-    common.add_argument("--tls-key", type=Path, help="its private key (NAME.key)")
-    common.add_argument("--ca", type=Path, help="the home CA certificate (ca.pem)")
+    add_login_options(common)
     chat = rsub.add_parser("chat", parents=[common], help="a terminal chat with the agent")
     chat.set_defaults(func=_friendly(_terminal("chat")))
     say = rsub.add_parser("say", parents=[common], help="say one thing, print the answer")
@@ -143,6 +137,19 @@ def add_parsers(sub: Any, endpoint: str | None = None, robot: str = "sim") -> No
     mem = rsub.add_parser("memory", parents=[common], help="print the memory as JSON")
     mem.add_argument("--owner", help="only this person's objects")
     mem.set_defaults(func=_friendly(_terminal("memory")))
+
+
+def add_login_options(parser: Any) -> None:
+    """The login options of a client of `pga serve` (a password or a device certificate),
+    read by `agent.remote.terminal.login`; `pga remote …` and `pga chat --agent` share them.
+    `parser` is an ArgumentParser or an argument group."""
+    parser.add_argument(
+        "--password-file", type=Path, help="a file whose first line is your password"
+    )
+    parser.add_argument("--ask-password", action="store_true", help="ask for the password")
+    parser.add_argument("--tls-cert", type=Path, help="your device certificate (NAME.pem)")
+    parser.add_argument("--tls-key", type=Path, help="its private key (NAME.key)")
+    parser.add_argument("--ca", type=Path, help="the home CA certificate (ca.pem)")
 
 
 def _friendly(handler: Any) -> Any:

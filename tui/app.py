@@ -23,7 +23,7 @@ from textual.reactive import reactive
 from textual.widgets import Footer, Header, Input
 
 from agent.events import Event, GraspResult, ImageShown, MemoryChanged, Motion, Progress, Reply
-from tui.commands import Arrange, Command, CommandError, Show, is_stop, parse_command
+from tui.commands import Arrange, Command, CommandError, Show, Simple, is_stop, parse_command
 from tui.household import Choice
 from tui.images import shown_image
 from tui.messages import (
@@ -40,7 +40,7 @@ from tui.messages import (
 )
 from tui.screens import HelpScreen, PickerScreen
 from tui.screenshot import save_both
-from tui.service import ChatService
+from tui.service import REMOTE_ONLY, ChatService
 from tui.status import StatusView
 from tui.voice import stop_speaking
 from tui.widgets import (
@@ -103,6 +103,8 @@ class ChatApp(ChatWorkers):
         self.household = household
         self.voice = voice
         self.ready = False
+        # "tcp/HOST:PORT as NAME" when attached to a `pga serve` (tui.remote): no sim commands
+        self.remote: str | None = getattr(service, "remote", None)
         cfg = getattr(service, "cfg", None)  # AgentService's ServiceConfig
         self.status = StatusView(reminiscence_goal=int(getattr(cfg, "reminiscence", 0) or 0))
         self.choices = choices
@@ -136,7 +138,11 @@ class ChatApp(ChatWorkers):
         if self.choices is None:
             self._load_choices()
         if self._start and callable(getattr(self.service, "start", None)):
-            self.say_note("Starting the robot… you can read the help (F1) meanwhile.")
+            self.say_note(
+                f"Connecting to the agent on {self.remote}…"
+                if self.remote
+                else "Starting the robot… you can read the help (F1) meanwhile."
+            )
             self._start_service()
         else:
             self.post_message(ServiceReady())
@@ -210,6 +216,12 @@ class ChatApp(ChatWorkers):
             self._turn(text)
 
     def _run_command(self, command: Command) -> None:
+        sim = {Show: "/show", Arrange: "/arrange"}.get(type(command))
+        if isinstance(command, Simple) and command.name == "camera":
+            sim = "/camera"
+        if self.remote and sim:
+            self.say_error(f"`{sim}` is {REMOTE_ONLY}")
+            return
         if self.busy and isinstance(command, Show | Arrange):
             self.say_note("The robot is working — wait until it's done, or type *stop*.")
             return
@@ -237,6 +249,9 @@ class ChatApp(ChatWorkers):
             self.push_screen(HelpScreen())
 
     def action_pick(self) -> None:
+        if self.remote:
+            self.say_error(f"Picking an object to show is {REMOTE_ONLY}")
+            return
         if not self.choices:
             self.say_note(
                 f"I have no list of the objects in household *{self.household}* — "
@@ -322,7 +337,12 @@ class ChatApp(ChatWorkers):
         )
         self.query_one(ProgressPanel).started()
         self.refresh_memory()
-        if self._start:
+        if self._start and self.remote:
+            self.say_note(
+                f"Connected to the agent on {self.remote}. Hello {speaker or 'there'}! "
+                "Press F1 for help."
+            )
+        elif self._start:
             self.say_note(f"The robot is ready. Hello {speaker or 'there'}! Press F1 for help.")
             self._robot_action("camera")
 
@@ -391,5 +411,13 @@ class ChatApp(ChatWorkers):
         elif isinstance(event, GraspResult) and not event.ok:
             progress.update_task("fetch", progress.fraction("fetch"), f"failed: {event.reason}")
         updated = self.status.apply(event)
+        if self.remote and updated.robot != self.status.robot:
+            if updated.robot == "unavailable":
+                self.say_error(
+                    f"**The agent went away** ({self.remote}). Is `pga serve` still running? "
+                    "The chat reconnects by itself when it is back."
+                )
+            elif self.status.robot == "unavailable":
+                self.say_note("The agent is back.")
         if updated != self.status:
             self._set_status(updated)

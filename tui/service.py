@@ -11,6 +11,13 @@ from skills.errors import PgaError
 # Errors a person can act on: shown as a chat message, never as a traceback.
 EXPECTED_ERRORS: tuple[type[Exception], ...] = (PgaError, MemoryStoreError)
 
+# What the chat says of its sim commands when attached to a `pga serve` (tui.remote).
+REMOTE_ONLY = (
+    "not available when attached to a remote agent: it drives the sim directly, and "
+    "`pga serve` offers only speaking, the events and the memory. Ask the agent instead, "
+    "or run `pga chat` on the machine with the robot."
+)
+
 
 class ChatService(Protocol):
     """`start()` (optional, may block for seconds) is called from a worker thread; `say()`
