@@ -375,7 +375,7 @@ def main(argv: Sequence[str]) -> int:
     args = parser.parse_args(argv)
     if args.quick:
         args.households, args.n, args.per_split = "kim", 12, 3
-        args.epochs, args.max_seconds, args.curve, args.online = 2, 10.0, "0,12", 1
+        args.epochs, args.max_seconds, args.curve, args.online = 1, 5.0, "0,12", 1
     args.curve = [int(v) for v in str(args.curve).split(",") if v != ""]
     args.curve = [min(v, args.n) for v in args.curve]
 
