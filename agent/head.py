@@ -84,29 +84,16 @@ def head_fingerprint(path: Path = HEAD_PATH) -> str:
 def collect(scenes_per_household: int, seed: int, encoder, progress: Progress | None = None):
     """(embeddings (N, D), instance labels (N,)) of proposals matched to sim objects of the
     pre-training households."""
-    from agent.simproc import start_sim
-    from agent.training import PRETRAIN_HOUSEHOLDS, sim_frames
-    from skills.robot import RobotClient
+    from agent.training import pretrain_frames
 
     xs, ys = [], []
-    for h, house in enumerate(PRETRAIN_HOUSEHOLDS):
-        with (
-            start_sim("--fast", "--household", house, robot="head") as node,
-            RobotClient("head", [node.endpoint]) as robot,
-        ):
-            robot.wait_until_ready()
-            for lf in sim_frames(
-                robot,
-                house,
-                scenes_per_household,
-                seed * 10_000 + 5000 + h * 1000,
-                encoder,
-                progress=progress,
-            ):
-                for i, t in enumerate(lf.truth_index):
-                    if t >= 0:
-                        xs.append(np.asarray(lf.features.visual[i]))  # type: ignore[attr-defined]
-                        ys.append(f"{house}/{lf.truth[t]['name']}")
+    for house, lf in pretrain_frames(
+        scenes_per_household, seed * 10_000 + 5000, encoder, "head", progress
+    ):
+        for i, t in enumerate(lf.truth_index):
+            if t >= 0:
+                xs.append(np.asarray(lf.features.visual[i]))  # type: ignore[attr-defined]
+                ys.append(f"{house}/{lf.truth[t]['name']}")
     return np.stack(xs).astype(np.float32), np.array(ys)
 
 

@@ -135,6 +135,34 @@ def grounder_config(encoder):
     return GrounderConfig(visual_dim=int(encoder.dim))
 
 
+def pretrain_frames(
+    scenes_per_household: int,
+    first_seed: int,
+    encoder,
+    robot_name: str,
+    progress: Progress | None = None,
+):
+    """(household, LabelledFrame) for `scenes_per_household` seeded tables of each
+    pre-training household, each household on its own fast sim node (seeds `first_seed` +
+    1000 × its index + table). `progress` gets the fraction over all households."""
+    from agent.simproc import start_sim
+    from skills.robot import RobotClient
+
+    say = progress or (lambda _f, _m: None)
+    n = len(PRETRAIN_HOUSEHOLDS)
+    for h, house in enumerate(PRETRAIN_HOUSEHOLDS):
+        with (
+            start_sim("--fast", "--household", house, robot=robot_name) as node,
+            RobotClient(robot_name, [node.endpoint]) as robot,
+        ):
+            robot.wait_until_ready()
+            for lf in sim_frames(
+                robot, house, scenes_per_household, first_seed + h * 1000, encoder,
+                progress=lambda f, m, h=h: say((h + f) / n, m),
+            ):  # fmt: skip
+                yield house, lf
+
+
 def train_generic(
     out_path,
     scenes_per_household: int = 150,
@@ -144,10 +172,8 @@ def train_generic(
     progress: Progress | None = None,
 ) -> dict:
     """Collect generic data from the pre-training homes, train, calibrate, save. Returns stats."""
-    from agent.simproc import start_sim
     from skills.encoder import load_encoder
     from skills.ground import Grounder, TrainConfig
-    from skills.robot import RobotClient
     from skills.text import shared_text_encoder
 
     say = progress or (lambda _f, _m: None)
@@ -155,22 +181,13 @@ def train_generic(
     encoder = load_encoder(encoder_spec)
     text = shared_text_encoder()
     t0 = time.monotonic()
-    frames: list[LabelledFrame] = []
-    for h, house in enumerate(PRETRAIN_HOUSEHOLDS):
-        with (
-            start_sim("--fast", "--household", house, robot="train") as node,
-            RobotClient("train", [node.endpoint]) as robot,
-        ):
-            robot.wait_until_ready()
-            for lf in sim_frames(
-                robot,
-                house,
-                scenes_per_household,
-                seed * 10_000 + h * 1000,
-                encoder,
-                progress=lambda f, m, h=h: say(0.6 * (h + f) / len(PRETRAIN_HOUSEHOLDS), m),
-            ):
-                frames.append(lf)
+    frames = [
+        lf
+        for _house, lf in pretrain_frames(
+            scenes_per_household, seed * 10_000, encoder, "train",
+            progress=lambda f, m: say(0.6 * f, m),
+        )
+    ]  # fmt: skip
     collect_s = time.monotonic() - t0
     pool = sorted({(t["colour"], t["noun"]) for lf in frames for t in lf.truth})
     order = rng.permutation(len(frames))
