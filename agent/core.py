@@ -23,6 +23,8 @@ log = logging.getLogger(__name__)
 
 MOVED_RADIUS = 0.03  # [m] a grounded object further than this from where it was has moved
 SAFE_RELEASE = 0.25  # [m] TCP height over the tray when putting down what a restart found held
+STILL_SPEED = 0.02  # [rad/s] joint speed below which a stopped arm counts as at rest
+STILL_TIMEOUT = 2.0  # [s] how long a restart waits for the stopped arm to come to rest
 LOST_ROBOT = (
     "I've lost contact with the robot, so I stopped. I'll move the arm home when it's back."
 )
@@ -174,19 +176,26 @@ class Agent:
         """Stop the arm, put down anything it holds on the handover tray, and go home (after
         a restart or a robot fault: the arm may be anywhere). Returns a sentence for the
         person when something was in the gripper; raises RobotError if the robot fails."""
-        from skills.grasp import HANDOVER_HEIGHT, _tool_rotation
+        from skills.grasp import HANDOVER_HEIGHT, LIFT, _tool_rotation
         from skills.kinematics import UnreachableError
         from skills.robot import MotionStopped
 
         robot, grasper = self.robot, self.grasper
         robot.stop()
         said = None
-        state = robot.state()
+        state = self._wait_still()
         if state.holding:
             tray = np.array([*grasper.handover[:2], grasper.table_z + SAFE_RELEASE])
             rot = _tool_rotation(state)
             try:
-                grasper.move_to(tray, rot, free_yaw=True)
+                try:
+                    grasper.move_to(tray, rot, free_yaw=True)
+                except UnreachableError:
+                    # Down low with it (the agent died between closing the gripper and the
+                    # lift): no joint path leaves the table's clearance from there, so
+                    # straight up first, as the pick would have.
+                    grasper.line_to(np.asarray(state.tcp_pos) + np.array([0.0, 0.0, LIFT]), rot)
+                    grasper.move_to(tray, _tool_rotation(robot.state()), free_yaw=True)
                 low = tray - np.array([0.0, 0.0, SAFE_RELEASE - 2 * HANDOVER_HEIGHT])
                 try:
                     grasper.line_to(low, _tool_rotation(robot.state()))
@@ -206,6 +215,18 @@ class Agent:
             robot.execute(plan_joint_move(grasper._q(), grasper.home, grasper.kin.limits))
         self.bus.publish(Motion("idle", "arm home", turn=self.turn))
         return said
+
+    def _wait_still(self):
+        """The state once the stopped arm is at rest: a stop brakes the arm over a moment, and
+        a plan made from the state before that would start where the arm no longer is."""
+        deadline = time.monotonic() + STILL_TIMEOUT
+        state = self.robot.state()
+        while time.monotonic() < deadline:
+            if not state.moving and max(map(abs, state.qd), default=0.0) < STILL_SPEED:
+                break
+            time.sleep(0.05)
+            state = self.robot.state()
+        return state
 
     # -- perception --------------------------------------------------------------------------
     def observe(self):

@@ -65,8 +65,11 @@ class Trial:
     index: int
     phase: str  # the phase the kill was aimed at
     killed_in: str = ""  # the last phase the agent reported before the kill
-    completed_before_kill: bool = False
-    outcome: str = ""  # for a teach: "rolled back" / "completed"
+    completed_before_kill: bool = False  # the turn ended before the kill (see `reply`)
+    taught_before_kill: bool = False  # a teach ended with the object in memory ("Got it")
+    reply: str = ""  # what the person was told, when the turn ended before the kill
+    # for a teach: "rolled back" / "completed" (cut off by the kill), "failed before the kill"
+    outcome: str = ""
     failures: list[str] = field(default_factory=list)
 
 
@@ -76,8 +79,10 @@ def _phase_of(ev: dict) -> str | None:
     task, msg = ev.get("task", ""), str(ev.get("message", ""))
     if task == "capture":
         return "capture"
-    if task == "finetune":
+    if task == "finetune":  # relearn: "finding it in my pictures", then "learning: …"
         return "finetune" if msg.startswith("learning") else "propagation"
+    if task == "propagation":  # its "… found" when it is over
+        return "propagation"
     if task == "fetch":
         return "fetch"
     return None
@@ -132,10 +137,13 @@ class _Child:
 
 
 def check_ready(
-    ready: dict, expected: list[dict], pending: str | None, teach_done: bool
+    ready: dict, expected: list[dict], pending: str | None, taught: bool | None
 ) -> tuple[list[str], str]:
     """Failures of a restart report against the objects expected; and the outcome of the
-    teach `pending` (the name being taught when killed, None if no teach was cut off)."""
+    teach `pending` (the name being taught when killed, None if no teach was cut off).
+    `taught` (when no teach was cut off): True, the taught object must be there (a teach
+    ended with it in memory); False, it must not (never taught, rolled back, forgotten, or
+    the teach failed); None, either (the kill came during the forget before a teach)."""
     fails: list[str] = []
     if ready.get("problems"):
         fails.append(f"memory check: {ready['problems']}")
@@ -160,8 +168,10 @@ def check_ready(
             said = " ".join(ready.get("first_replies", []))
             if f"interrupted while learning your {TEACH[1]}" not in said:
                 fails.append(f"the rolled-back teach was not reported (said: {said[:200]!r})")
-    elif teach_done and TEACH[1] not in got:
+    elif taught is True and TEACH[1] not in got:
         fails.append(f"{TEACH[1]!r}, taught before the kill, is missing")
+    elif taught is False and TEACH[1] in got:
+        fails.append(f"{TEACH[1]!r} is there, but was never learned or was forgotten")
     if not ready.get("home_error", 1e9) <= HOME_TOLERANCE:
         fails.append(f"arm not home after the start ({ready.get('home_error'):.3f} rad off)")
     if ready.get("moving"):
@@ -169,6 +179,36 @@ def check_ready(
     if ready.get("holding"):
         fails.append("the gripper still holds something after the start")
     return fails, outcome
+
+
+def after_kill(
+    trial: Trial, action: str, lines: list[dict], taught: bool | None
+) -> tuple[str | None, bool | None]:
+    """Fill in `trial` from the lines the killed agent wrote. Returns the teach the kill cut
+    off (None if none) and whether the taught object is there now (see `check_ready`)."""
+    evs = [e["ev"] for e in lines]
+    after = lines[evs.index("action") + 1 :] if "action" in evs else []
+    seen = [p for p in map(_phase_of, after) if p]
+    trial.killed_in = seen[-1] if seen else ""
+    done = next((e for e in after if e["ev"] == "done"), None)
+    trial.completed_before_kill = done is not None
+    if done is not None:
+        trial.reply = " ".join(done.get("replies", []))[:300]
+        names = {o["name"] for o in done.get("objects", [])}
+        trial.taught_before_kill = action == "teach" and TEACH[1] in names
+    if action != "teach":
+        return None, taught
+    if "action" not in evs:
+        # Killed before the teach began: the forget of the object taught before may have
+        # reached the memory before its "forgot" line was written.
+        return None, (False if "forgot" in evs else None) if taught else taught
+    if done is None:
+        return TEACH[1], taught
+    # "done" only says the turn ended: a teach can end in "I couldn't look at it closely …",
+    # and then nothing was learned and nothing is owed.
+    if not trial.taught_before_kill:
+        trial.outcome = "failed before the kill"
+    return None, trial.taught_before_kill
 
 
 def crash_trials(
@@ -188,9 +228,9 @@ def crash_trials(
     with start_sim("--fast", "--household", "demo", robot="sim", log_dir=work) as node:
         expected: list[dict] | None = None
         pending: str | None = None  # a teach cut off by the last kill
-        teach_done = False  # the taught object must be there
+        taught: bool | None = False  # the taught object is there (None: not known)
         for i in range(kills + 1):  # the last start only checks the last kill
-            phase = phases[i % len(phases)] if i < kills else "none"
+            phase = phases[i % len(phases)] if i < kills else "none"  # aimed at, in turn
             action = {"none": "none", "fetch": "fetch"}.get(phase, "teach")
             child = _Child(memory, node.endpoint, action, seed * 1000 + i, work)
             try:
@@ -201,10 +241,11 @@ def crash_trials(
                 if expected is None:
                     expected = [o for o in ready["objects"] if o["name"] != TEACH[1]]
                 elif trials:
-                    fails, outcome = check_ready(ready, expected, pending, teach_done)
+                    fails, outcome = check_ready(ready, expected, pending, taught)
                     trials[-1].failures += fails
-                    trials[-1].outcome = outcome
-                    teach_done = teach_done or outcome == "completed"
+                    trials[-1].outcome = outcome or trials[-1].outcome
+                    if pending is not None or taught is None:
+                        taught = any(o["name"] == TEACH[1] for o in ready["objects"])
                     t = trials[-1]
                     echo(f"  kill {t.index + 1:>2} in {t.killed_in or '-':<11} "
                          f"{t.outcome or ('after done' if t.completed_before_kill else 'ok'):<12}"
@@ -225,21 +266,7 @@ def crash_trials(
                     time.sleep(float(rng.uniform(0.0, KILL_WINDOW[phase])))
                 child.kill()
                 child.poll()
-                evs = [e["ev"] for e in child.lines]
-                after = child.lines[evs.index("action") + 1 :] if "action" in evs else []
-                phases = [p for p in map(_phase_of, after) if p]
-                trial.killed_in = phases[-1] if phases else ""
-                trial.completed_before_kill = "done" in evs
-                if action == "teach":
-                    if "forgot" in evs:
-                        teach_done = False
-                    if "action" in evs:
-                        teach_done = trial.completed_before_kill
-                        pending = None if teach_done else TEACH[1]
-                    else:
-                        pending = None
-                else:
-                    pending = None
+                pending, taught = after_kill(trial, action, child.lines, taught)
             finally:
                 child.kill()
     failed = [t for t in trials if t.failures]
@@ -249,6 +276,10 @@ def crash_trials(
         "crash_kills_survived": len(trials) - len(failed),
         "crash_teaches_rolled_back": sum(1 for t in trials if t.outcome == "rolled back"),
         "crash_teaches_completed": sum(1 for t in trials if t.outcome == "completed"),
+        "crash_teaches_failed_before_kill": sum(
+            1 for t in trials if t.outcome == "failed before the kill"
+        ),
+        "crash_kills_after_done": sum(1 for t in trials if t.completed_before_kill),
         "crash_restart_seconds_median": round(float(np.median(starts)), 1) if starts else 0.0,
         **{f"crash_kills_in_{p}": n for p, n in per_phase.items()},
     }

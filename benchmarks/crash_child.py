@@ -119,6 +119,9 @@ def _run(args: argparse.Namespace, emit) -> None:
             robot.sim_reset("heterogeneous", 71_000 + args.seed, include=[FETCH[0]])
             emit("action", what="fetch")
             replies = svc.say(f"bring me my {FETCH[1]}")
+            if svc.dialogue.pending is not None:  # "… the one on the left or …?": the fetch
+                emit("asked", replies=[r.text for r in replies])  # is what is killed
+                replies = svc.say("the first one")
         else:
             replies = []
         emit("done", replies=[r.text for r in replies], objects=fixed_counts(svc.memory))

@@ -179,12 +179,9 @@ def main(argv: Sequence[str]) -> int:
     if unknown:
         parser.error(f"unknown parts {sorted(unknown)}; use {', '.join(PARTS)}")
 
-    path = results.RESULTS_DIR / "reliability.json"
-    old = json.loads(path.read_text()) if path.exists() else {}
-    metrics: dict[str, float] = dict(old.get("metrics", {}))
-    details: dict = dict(old.get("details", {}))
+    new_metrics: dict[str, float] = {}
+    details: dict = {"part_seconds": {}}
     for part in parts:
-        metrics = {k: v for k, v in metrics.items() if not k.startswith(PREFIX[part])}
         t0 = time.monotonic()
         print(f"reliability: {part}")
         if part == "crash":
@@ -203,8 +200,9 @@ def main(argv: Sequence[str]) -> int:
 
             r = soak(args.cycles)
             m, details["soak"] = r["metrics"], r["cycles"]
-        metrics |= m
-        details.setdefault("part_seconds", {})[part] = round(time.monotonic() - t0, 1)
+        new_metrics |= m
+        details["part_seconds"][part] = round(time.monotonic() - t0, 1)
+    metrics, details = _merge(results.RESULTS_DIR / "reliability.json", parts, new_metrics, details)
     res = results.BenchResult("reliability", args.seed, metrics, _targets(metrics), NOTES,
                               details=details)  # fmt: skip
     out = results.write(res, command_line("reliability", argv))
@@ -212,6 +210,19 @@ def main(argv: Sequence[str]) -> int:
         print(f"{k:>34}: {v}")
     print(f"wrote {out}")
     return 0 if all(res.met().values()) else 1
+
+
+def _merge(
+    path: Path, parts: list[str], metrics: dict[str, float], details: dict
+) -> tuple[dict[str, float], dict]:
+    """This run's parts over the other parts' figures in `path`, read now, at the end: another
+    `pga bench reliability --parts …` may have written it while this one ran."""
+    old = json.loads(path.read_text()) if path.exists() else {}
+    merged = {k: v for k, v in old.get("metrics", {}).items()
+              if not any(k.startswith(PREFIX[p]) for p in parts)}  # fmt: skip
+    kept = dict(old.get("details", {}))
+    seconds = dict(kept.get("part_seconds", {})) | details.pop("part_seconds", {})
+    return merged | metrics, kept | details | {"part_seconds": seconds}
 
 
 def _targets(metrics: dict) -> dict[str, results.Target]:

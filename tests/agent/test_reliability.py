@@ -7,7 +7,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from benchmarks.crash import crash_trials
+from benchmarks.crash import TEACH, Trial, after_kill, check_ready, crash_trials
 from benchmarks.faults import FaultRig, gripper_drops, node_dies, node_hangs, object_moved
 
 
@@ -17,6 +17,49 @@ def test_kill_9_during_teach_and_fetch_loses_nothing() -> None:
     failures = [t["failures"] for t in result["trials"] if t["failures"]]
     assert not failures, "\n".join(lines)
     assert result["metrics"]["crash_kills_survived"] == 3
+
+
+BASE = [{"id": 1, "name": "coffee mug", "owner": "Alex", "fixed_nodes": 5}]
+BOOK = {"id": 5, "name": TEACH[1], "owner": "Alex", "fixed_nodes": 2}
+
+
+def _ready(objects: list[dict], said: str = "") -> dict:
+    return {"objects": objects, "first_replies": [said], "home_error": 0.0}
+
+
+def test_a_teach_that_failed_before_the_kill_owes_no_object() -> None:
+    # Crash trials 35 and 46: the grasp failed ("too wide"), the turn ended and wrote "done",
+    # then the kill came. Nothing was learned, so nothing can be lost.
+    lines = [
+        {"ev": "action"},
+        {"ev": "progress", "task": "capture", "message": "picking it up"},
+        {"ev": "done", "replies": ["I couldn't look at it closely: …"], "objects": BASE},
+    ]
+    trial = Trial(35, "capture")
+    pending, taught = after_kill(trial, "teach", lines, False)
+    assert (pending, taught) == (None, False)
+    assert trial.completed_before_kill and not trial.taught_before_kill
+    assert trial.outcome == "failed before the kill" and trial.killed_in == "capture"
+    assert check_ready(_ready(BASE), BASE, pending, taught) == ([], "")
+    fails, _ = check_ready(_ready([*BASE, BOOK]), BASE, pending, taught)
+    assert fails == [f"{TEACH[1]!r} is there, but was never learned or was forgotten"]
+
+
+def test_a_finished_teach_must_survive_and_a_cut_off_one_is_resolved() -> None:
+    got_it = {"ev": "done", "replies": ["Got it — …"], "objects": [*BASE, BOOK]}
+    trial = Trial(2, "finetune")
+    assert after_kill(trial, "teach", [{"ev": "action"}, got_it], False) == (None, True)
+    fails, _ = check_ready(_ready(BASE), BASE, None, True)
+    assert fails == [f"{TEACH[1]!r}, taught before the kill, is missing"]
+    cut = [{"ev": "action"}, {"ev": "progress", "task": "finetune", "message": "learning: 1"}]
+    trial = Trial(3, "finetune")
+    pending, _ = after_kill(trial, "teach", cut, False)
+    assert pending == TEACH[1] and trial.killed_in == "finetune"
+    said = f"I was interrupted while learning your {TEACH[1]} — show it to me again?"
+    assert check_ready(_ready(BASE, said), BASE, pending, False) == ([], "rolled back")
+    # Killed during the forget before the teach: whether it reached the memory is not known.
+    assert after_kill(Trial(4, "capture"), "teach", [], True) == (None, None)
+    assert check_ready(_ready(BASE), BASE, None, None)[0] == []
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,71 @@
+"""A restart finds the arm where the dead agent left it: `Agent.safe_pose` puts down what it
+holds and goes home, even from down at the grasp (crash trial 41: killed between closing the
+gripper and the lift)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from agent.core import Agent
+from skills.grasp import Grasper
+from skills.robot import RobotClient
+
+
+class Killed(Exception):
+    """The agent process dying, here: nothing after it runs."""
+
+
+@pytest.fixture(scope="module")
+def robot(sim_node) -> Iterator[RobotClient]:
+    with RobotClient(connect=[sim_node.endpoint]) as c:
+        c.wait_until_ready(30)
+        yield c
+
+
+def _restarted_agent(robot: RobotClient) -> SimpleNamespace:
+    """What `safe_pose` uses of a freshly started agent: a new grasper on the same robot."""
+    agent = SimpleNamespace(
+        robot=robot, grasper=Grasper(robot), bus=SimpleNamespace(publish=lambda _e: None), turn=0
+    )
+    agent._wait_still = lambda: Agent._wait_still(agent)  # type: ignore[arg-type]
+    return agent
+
+
+def test_restart_with_the_object_gripped_at_the_table_puts_it_on_the_tray(
+    robot: RobotClient, monkeypatch
+) -> None:
+    from skills.proposals import propose
+
+    robot.sim_reset("sparse", 70_041)  # the crash harness's teach of trial 41
+    robot.sim_place("book_10", spot="show")
+    frame = robot.camera()
+    prop = min(propose(frame), key=lambda p: math.dist(p.centroid[:2], (0.33, 0.0)))
+    close = robot.close_gripper
+
+    def close_and_die():
+        close()
+        raise Killed
+
+    monkeypatch.setattr(robot, "close_gripper", close_and_die)
+    with pytest.raises(Killed):
+        Grasper(robot).pick(prop.points, scene=frame)
+    monkeypatch.undo()
+    state = robot.state()
+    assert state.holding and state.tcp_pos[2] < 0.06, "the book gripped, down at the table"
+
+    agent = _restarted_agent(robot)
+    said = Agent.safe_pose(agent)  # type: ignore[arg-type]
+
+    assert said == "I was holding something when I started, so I put it on the tray."
+    state = agent._wait_still()  # robot/state trails the last reply by up to a publication
+    home = robot.description()["home"]
+    assert not state.holding and not state.moving
+    assert float(np.max(np.abs(np.subtract(state.q, home)))) < 0.05
+    book = {o["name"]: o for o in robot.sim_objects()}["book_10"]
+    assert not book["held"]
+    assert math.dist(book["pos"][:2], agent.grasper.handover[:2]) < 0.08, "on the tray"
