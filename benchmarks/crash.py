@@ -43,8 +43,10 @@ BASE_TAUGHT = [
 BASE_TABLES, BASE_SEED = 40, 1
 PHASES = ("capture", "propagation", "finetune", "fetch")
 # [s] the kill comes this long (uniformly drawn) after the phase began; propagation over a
-# small memory lasts milliseconds, so its window is short.
-KILL_WINDOW = {"capture": 6.0, "propagation": 0.05, "finetune": 1.0, "fetch": 6.0}
+# small memory lasts milliseconds, so its window is short. Fine-tuning begins when
+# propagation reports what it found: gathering the examples takes most of it (15-25 s on 2
+# busy cores) and its first "learning: epoch …" comes only milliseconds before the end.
+KILL_WINDOW = {"capture": 6.0, "propagation": 0.05, "finetune": 8.0, "fetch": 6.0}
 READY_TIMEOUT = 180.0  # [s] a start on a busy 2-core machine
 PHASE_TIMEOUT = 120.0  # [s]
 HOME_TOLERANCE = 0.05  # [rad] the arm counts as home within this of the home pose
@@ -81,8 +83,8 @@ def _phase_of(ev: dict) -> str | None:
         return "capture"
     if task == "finetune":  # relearn: "finding it in my pictures", then "learning: …"
         return "finetune" if msg.startswith("learning") else "propagation"
-    if task == "propagation":  # its "… found" when it is over
-        return "propagation"
+    if task == "propagation":  # "… found": propagation is over, fine-tuning begins
+        return "finetune"
     if task == "fetch":
         return "fetch"
     return None
@@ -270,7 +272,11 @@ def crash_trials(
             finally:
                 child.kill()
     failed = [t for t in trials if t.failures]
-    per_phase = {p: sum(1 for t in trials if t.killed_in == p) for p in PHASES}
+    # A kill that came after the turn had ended cut nothing off: counted apart.
+    per_phase = {
+        p: sum(1 for t in trials if t.killed_in == p and not t.completed_before_kill)
+        for p in PHASES
+    }
     metrics = {
         "crash_kills": len(trials),
         "crash_kills_survived": len(trials) - len(failed),
