@@ -468,7 +468,8 @@ def report(per_house: dict, args, argv, seconds: float) -> int:
     }
     for s in (*SPLITS, "paraphrased"):
         gap = round(metrics[f"supervised_{s}_iou50"] - 5.0, 1)
-        targets[f"pga_{s}_iou50"] = results.Target(">=", gap)
+        bar = targets.get(f"pga_{s}_iou50")  # Homogeneous also has its own bar (85)
+        targets[f"pga_{s}_iou50"] = results.Target(">=", max(gap, bar.value if bar else gap))
     targets["pga_generic_iou50"] = results.Target(
         ">=", round(metrics["generic_generic_iou50"] - 2, 1)
     )
