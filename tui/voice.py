@@ -64,14 +64,12 @@ class PushToTalk:
             raise VoiceUnavailable(f"{NO_MICROPHONE} (speech recognition missing: {exc})") from None
         if not any(hasattr(voice, n) for n in ("transcribe", "transcribe_wav")):
             raise VoiceUnavailable(f"{NO_MICROPHONE} (agent.voice cannot transcribe yet)")
+        from agent.voice.listen import NoMicrophone, open_microphone
+
         try:
-            import sounddevice
-        except (ImportError, OSError) as exc:  # OSError: the PortAudio library is missing
-            raise VoiceUnavailable(f"{NO_MICROPHONE} ({exc})") from None
-        try:
-            sounddevice.query_devices(kind="input")
-        except (ValueError, sounddevice.PortAudioError) as exc:
-            raise VoiceUnavailable(f"{NO_MICROPHONE} ({exc})") from None
+            sounddevice = open_microphone()
+        except NoMicrophone as exc:
+            raise VoiceUnavailable(str(exc)) from None
         return cls(voice, sounddevice)
 
     def record(self, stop: threading.Event, max_seconds: float = MAX_SECONDS) -> np.ndarray:
