@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import shutil
 import statistics
@@ -82,13 +83,7 @@ def main(argv: Sequence[str]) -> int:
             metrics["teach_ok"] = float(any("Got it" in r.text for r in replies))
             print(f"teach: {teach_s:.1f} s — {replies[-1].text if replies else ''}")
         # 2. fetch latency and success, fast physics.
-        cfg = ServiceConfig(
-            household=args.household,
-            memory=work / "memory",
-            fast=True,
-            reminiscence=0,
-            agent=AgentConfig(views=10),
-        )
+        cfg = dataclasses.replace(cfg, fast=True)
         latencies: list[float] = []
         outcomes: list[dict] = []
         objects = list(home.objects.values())
