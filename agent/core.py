@@ -270,25 +270,33 @@ class Agent:
 
     def ground_object(self, obs, object_id: int):
         """Ground the person's object: the grounder's answer, with proposals that look more
-        like another of the memory's objects pushed down (`agent.head.penalise_lookalikes`)."""
+        like another of the memory's objects pushed down (`agent.head.penalise_lookalikes`,
+        compared in `skills.encoders.instance.instance_space`)."""
         from agent.head import penalise_lookalikes, project
+        from agent.learning import instance_vectors
+        from skills.encoders.instance import instance_space
         from skills.ground import grounding_from_probs
 
         model = self.grounder()
         g = model.ground(obs.features, self.text.embed_one(self.indicator(object_id)))
-        ids, protos, weights = self._prototypes()
+        ids, protos, weights, with_instance = self._prototypes()
         if object_id not in ids or len(ids) < 2 or len(obs.proposals) == 0:
             return g
-        z = project(np.asarray(obs.features.visual, dtype=np.float32), weights)
+        inst = instance_vectors(obs.frame.rgb, obs.boxes) if with_instance else None
+        head = project(np.asarray(obs.features.visual, dtype=np.float32), weights)
+        z = instance_space(head, next(iter(inst.values())) if inst else None)
         probs = penalise_lookalikes(g.probs, z, protos, ids.index(object_id))
         return grounding_from_probs(probs, model.threshold)
 
     def _prototypes(self):
-        """(object ids, (K, H) unit means of their taught + view nodes through the instance
-        head, the head's weights); cached until the memory's labels change."""
+        """(object ids, (K, H) unit means of their taught + view nodes in the look-alike
+        space, the head's weights, whether that space has the instance vectors); cached until
+        the memory's labels change."""
         from agent.head import load_head, project
+        from agent.learning import learning_table
+        from skills.encoders.instance import instance_space
 
-        table = self.memory.node_table(encoder_id=self.encoder.encoder_id)
+        table = learning_table(self.memory, self.encoder.encoder_id)
         mine = np.isin(table.sources, ("taught", "view")) & (table.labels >= 0)
         key = (len(table), tuple(table.ids[mine].tolist()), tuple(table.labels[mine].tolist()))
         if self._proto_cache is not None and self._proto_cache[0] == key:
@@ -296,13 +304,17 @@ class Agent:
         weights = load_head(self.encoder.encoder_id)
         ids = sorted({int(v) for v in table.labels[mine]})
         rows = np.flatnonzero(mine)
-        emb = project(np.asarray(table.embeddings(), dtype=np.float32)[rows], weights)
+        inst = table.aligned_embeddings()
+        emb = instance_space(
+            project(np.asarray(table.embeddings(), dtype=np.float32)[rows], weights),
+            None if inst is None else inst[rows],
+        )
         labels = table.labels[rows]
         protos = np.zeros((len(ids), emb.shape[1] if len(emb) else 1), dtype=np.float32)
         for k, oid in enumerate(ids):
             p = emb[labels == oid].mean(axis=0)
             protos[k] = p / max(float(np.linalg.norm(p)), 1e-9)
-        value = (ids, protos, weights)
+        value = (ids, protos, weights, inst is not None)
         self._proto_cache = (key, value)
         return value
 

@@ -73,7 +73,8 @@ def load_head(encoder_id: str, path: Path = HEAD_PATH) -> np.ndarray | None:
 
 
 def head_fingerprint(path: Path = HEAD_PATH) -> str:
-    """A short hash of the head file ("none" without one), for caches of learned memories."""
+    """A short hash of the head file (or another model file at `path`; "none" without one),
+    for caches of learned memories."""
     if not path.exists():
         return "none"
     import hashlib

@@ -64,6 +64,13 @@ def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> N
     hd.add_argument("--scenes", type=int, default=150, help="tables per pre-training household")
     hd.add_argument("--seed", type=int, default=0)
     hd.set_defaults(func=_train_head)
+    ins = trs.add_parser(
+        "instance", help="train the instance encoder (a small CNN) on the pre-training households"
+    )
+    ins.add_argument("--scenes", type=int, default=500, help="tables per pre-training household")
+    ins.add_argument("--epochs", type=int, default=12)
+    ins.add_argument("--seed", type=int, default=0)
+    ins.set_defaults(func=_train_instance)
     p = trs.add_parser("personal", help="propagate and fine-tune on the memory's objects")
     p.add_argument("--memory")
     p.set_defaults(func=_train_personal)
@@ -161,6 +168,18 @@ def _train_head(args: argparse.Namespace) -> int:
     stats = train_head(scenes=args.scenes, seed=args.seed, progress=_bar)
     for k, v in stats.items():
         print(f"{k:>16}: {v}")
+    return 0
+
+
+def _train_instance(args: argparse.Namespace) -> int:
+    import torch
+
+    from agent.instance import train_instance
+
+    torch.set_num_threads(2)
+    stats = train_instance(scenes=args.scenes, epochs=args.epochs, seed=args.seed, progress=_bar)
+    for k, v in stats.items():
+        print(f"{k:>18}: {v}")
     return 0
 
 

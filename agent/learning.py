@@ -98,6 +98,7 @@ def store_observation(
     )
     if not obs.proposals:
         return image.id, []
+    aligned = instance_vectors(frame.rgb, obs.boxes)  # type: ignore[attr-defined]
     nodes = memory.add_nodes(
         image.id,
         obs.boxes,
@@ -106,8 +107,56 @@ def store_observation(
         labels=labels,
         source=source,
         is_initial=is_initial,
+        aligned=aligned,
     )
     return image.id, nodes
+
+
+def instance_vectors(rgb: np.ndarray, boxes: np.ndarray) -> dict[str, np.ndarray] | None:
+    """{instance encoder id: (N, D) vectors} of these boxes, for `Memory.add_nodes(aligned=)`;
+    None when no instance encoder is installed."""
+    from skills.encoders.instance import shared_instance_encoder
+
+    enc = shared_instance_encoder()
+    if enc is None or len(boxes) == 0:
+        return None
+    return {enc.encoder_id: enc.embed(rgb, boxes)}
+
+
+def ensure_instance_vectors(memory, progress: Progress | None = None) -> int:
+    """Compute the instance vectors a memory made before the instance encoder (or with an
+    older one) lacks, from its stored images; returns how many embedding files gained them.
+    About 2 s per 100 images on 2 cores, once."""
+    from skills.encoders.instance import shared_instance_encoder
+
+    enc = shared_instance_encoder()
+    if enc is None:
+        return 0
+    todo = memory.missing_aligned(enc.encoder_id)
+    say = progress or _noop
+    for k, (emb_id, image_id, boxes) in enumerate(todo):
+        out = np.zeros((len(boxes), enc.dim), dtype=np.float32)
+        have = np.isfinite(boxes).all(axis=1)
+        if have.any():
+            rgb = decode_png(memory.image_bytes(image_id))
+            out[have] = enc.embed(rgb, boxes[have])
+        memory.add_aligned(emb_id, out, enc.encoder_id)
+        if k % 20 == 0 or k + 1 == len(todo):
+            say((k + 1) / len(todo), f"updating my memory: picture {k + 1} of {len(todo)}")
+    if todo:
+        log.info("instance vectors added for %d embedding files", len(todo))
+    return len(todo)
+
+
+def learning_table(memory, encoder_id: str, progress: Progress | None = None):
+    """The memory's node table for propagation and the look-alike check: the nodes of
+    `encoder_id` with their instance vectors (added first where missing)."""
+    from skills.encoders.instance import shared_instance_encoder
+
+    enc = shared_instance_encoder()
+    if enc is not None:
+        ensure_instance_vectors(memory, progress)
+    return memory.node_table(encoder_id=encoder_id, aligned=enc.encoder_id if enc else None)
 
 
 # -- the Reminiscence ------------------------------------------------------------------------
@@ -274,14 +323,22 @@ class TeachError(PgaError):
 
 
 # -- propagation -----------------------------------------------------------------------------
+RUNNER_UP_QUANTILE = 0.95  # the threshold: this quantile of the runner-up scores (below)
+PASSES = 1  # propagation passes in the product; the paper repeats up to 3 (docs/learning.md)
+
+
 def calibrated_threshold(emb, labels, fixed, initial, image_ids, config) -> float:
     """The propagation threshold from this memory's own scores (no truth).
 
-    An object appears at most once in an image. So for each taught object, the best score
-    of each image's nodes is one sample: images that show the object score high, the others
-    (its look-alikes, other things) lower. Otsu's cut of those per-image bests separates the
-    two; the threshold is the median cut over the objects. Compared with one cut over every
-    node's best score, look-alikes standing beside the object no longer pull it down.
+    An object appears at most once in an image, so in every image with two or more
+    proposals the *runner-up* — the second most similar node to a taught object — is surely
+    not that object. Those runner-ups are the scores that "something else" reaches, look-alikes
+    included (they stand side by side on the homogeneous tables). The threshold is the
+    RUNNER_UP_QUANTILE of them (a score another thing reaches in 5 % of the pictures), the
+    median over the taught objects. The first version cut the per-image *best* scores with
+    Otsu's method; that split "same kind of thing" from "nothing like it" and let the
+    look-alikes in (`kim` home: threshold 0.42, 1,577 propagated labels for 8 objects that
+    appear ~550 times in all).
     """
     seeds = fixed & (labels >= 0)
     k = int(labels[seeds].max()) + 1 if seeds.any() else 0
@@ -292,29 +349,20 @@ def calibrated_threshold(emb, labels, fixed, initial, image_ids, config) -> floa
     for u in range(k):
         m = seeds & (labels == u)
         proto[u] = (emb[m] * w[m, None]).sum(0) / max(w[m].sum(), 1e-9)
-    scores = emb @ proto.T  # (N, K): S(o, u) against the seeds
-    free = ~fixed
+    free = np.flatnonzero(~fixed)
+    scores = emb[free] @ proto.T  # (F, K): S(o, u) against the seeds
+    order = np.argsort(image_ids[free], kind="stable")
+    imgs = image_ids[free][order]
+    starts = np.flatnonzero(np.r_[True, imgs[1:] != imgs[:-1]])
+    ends = np.r_[starts[1:], len(imgs)]
     cuts = []
     for u in range(k):
-        best: dict[int, float] = {}
-        for img, sc in zip(image_ids[free], scores[free, u], strict=True):
-            best[int(img)] = max(best.get(int(img), -1.0), float(sc))
-        vals = np.array(list(best.values()))
-        if len(vals) >= 4 and vals.max() > vals.min():
-            cuts.append(_otsu(vals))
+        col = scores[order, u]
+        second = [np.partition(col[a:b], -2)[-2] for a, b in zip(starts, ends, strict=True)
+                  if b - a >= 2]  # fmt: skip
+        if len(second) >= 4:
+            cuts.append(float(np.quantile(second, RUNNER_UP_QUANTILE)))
     return float(np.median(cuts)) if cuts else float(config.threshold)
-
-
-def _otsu(values: np.ndarray, bins: int = 64) -> float:
-    hist, edges = np.histogram(values, bins=bins)
-    p = hist / hist.sum()
-    centres = (edges[:-1] + edges[1:]) / 2
-    w0 = np.cumsum(p)[:-1]
-    mu0 = np.cumsum(p * centres)[:-1]
-    mu = float((p * centres).sum())
-    with np.errstate(divide="ignore", invalid="ignore"):
-        between = (mu * w0 - mu0) ** 2 / (w0 * (1.0 - w0))
-    return float(edges[1:-1][int(np.nanargmax(between))])
 
 
 def one_per_image(labels, confidence, image_ids, fixed) -> np.ndarray:
@@ -360,15 +408,19 @@ class Propagated:
 
 def propagation_embeddings(table, head: bool = True) -> np.ndarray:
     """The node table's embeddings as propagation compares them: through the instance head
-    (`agent.head`) when one is trained for their encoder, else as stored."""
+    (`agent.head`) when one is trained for their encoder, beside the instance encoder's
+    vectors when the table carries them (`learning_table`; `instance_space`); `head=False`:
+    the stored embeddings alone."""
     from agent.head import load_head, project
+    from skills.encoders.instance import instance_space
 
     emb = np.asarray(table.embeddings(), dtype=np.float32)
     if not head or len(table) == 0:
         return emb
     encoders = set(np.unique(table.encoder_ids).tolist())
     weights = load_head(encoders.pop()) if len(encoders) == 1 else None
-    return project(emb, weights)
+    inst = table.aligned_embeddings() if hasattr(table, "aligned_embeddings") else None
+    return instance_space(project(emb, weights), inst)
 
 
 def propagate_labels(
@@ -378,8 +430,9 @@ def propagate_labels(
 
     `views=False` is PassivePGA: only the taught images seed it, the views stay out of the
     graph. Without a `config` the threshold is calibrated on the table itself
-    (`calibrated_threshold`); an object then gets at most one node per image. Without `emb`
-    the nodes are compared through the instance head (`propagation_embeddings`).
+    (`calibrated_threshold`) and propagation makes PASSES pass(es); an object gets at most one
+    node per image. Without `emb` the nodes are compared through the instance head and the
+    instance encoder (`propagation_embeddings`).
     """
     from dataclasses import replace
 
@@ -406,7 +459,7 @@ def propagate_labels(
         config = PropagationConfig()
         if calibrate:
             t = calibrated_threshold(*args, table.image_ids[active], config)
-            config = replace(config, threshold=t)
+            config = replace(config, threshold=t, max_iterations=PASSES)
     result = propagate(*args, config)
     new = one_per_image(result.labels, result.confidence, table.image_ids[active], fixed)
     rows = np.flatnonzero(active)
@@ -428,7 +481,7 @@ def run_propagation(
 ) -> PropagationStats:
     """`propagate_labels` over the memory's nodes, written back as "propagated" labels."""
     t0 = time.monotonic()
-    table = memory.node_table(encoder_id=encoder_id)
+    table = learning_table(memory, encoder_id)
     memory.clear_labels(source="propagated")
     res = propagate_labels(table, None, config, views, calibrate, head)
     prop = res.sources == "propagated"

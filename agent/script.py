@@ -104,12 +104,15 @@ def cached_memory(
     from agent.simproc import start_sim
     from memory import Memory
     from skills.encoder import load_encoder
+    from skills.encoders.instance import WEIGHTS_PATH
     from skills.robot import RobotClient
 
     encoder = load_encoder()
     config = config or AgentConfig()
     taught = taught or []
     base_key = [household, n, seed, encoder.encoder_id, 4]
+    # the instance vectors are part of every node: a new instance encoder means a new cache
+    base_key.append(head_fingerprint(WEIGHTS_PATH))
     key = base_key + [taught, config.views, config.finetune_epochs, head_fingerprint()]
     src = _cache_dir(household, n, key if taught else base_key)
     if not (src / ".complete").exists():

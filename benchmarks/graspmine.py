@@ -202,6 +202,7 @@ def train_row(mem, home, table, emb, frames, generic, text, labels, sources, cfg
 
 
 def run_household(home, args, generic, text, encoder) -> dict:
+    from agent.learning import learning_table
     from agent.personal import PersonalTraining, frames_by_image
     from agent.simproc import start_sim
     from memory import Memory
@@ -219,7 +220,7 @@ def run_household(home, args, generic, text, encoder) -> dict:
     cfg = PersonalTraining(epochs=args.epochs, max_seconds=args.max_seconds, seed=args.seed)
     out: dict = {"cases": len(cases), "collect_seconds": round(collect_s, 1), "rows": {}}
     with Memory.open(home.memory_dir) as mem:
-        table = mem.node_table(encoder_id=home.encoder_id)
+        table = learning_table(mem, home.encoder_id)
         emb = np.asarray(table.embeddings(), dtype=np.float32)
         frames = frames_by_image(mem, table, emb)
         out["rows"]["generic"] = {"eval": evaluate(generic, cases, text)}
@@ -292,6 +293,10 @@ class _Sub:
 
     def embeddings(self) -> np.ndarray:
         return np.asarray(self._table.embeddings(), dtype=np.float32)[self._keep]
+
+    def aligned_embeddings(self) -> np.ndarray | None:
+        inst = self._table.aligned_embeddings()
+        return None if inst is None else inst[self._keep]
 
 
 def _reindex_frames(sub, frames: dict) -> dict:
@@ -391,11 +396,12 @@ def main(argv: Sequence[str]) -> int:
         home = build_home(house, n=args.n, seed=args.seed, views=3 if args.quick else 10)
         per_house[house] = run_household(home, args, generic, text, encoder)
         if args.online:
+            from agent.learning import learning_table
             from agent.personal import PersonalTraining, frames_by_image
             from memory import Memory
 
             with Memory.open(home.memory_dir) as mem:
-                table = mem.node_table(encoder_id=home.encoder_id)
+                table = learning_table(mem, home.encoder_id)
                 emb = np.asarray(table.embeddings(), dtype=np.float32)
                 frames = frames_by_image(mem, table, emb)
                 cfg = PersonalTraining(epochs=args.epochs, max_seconds=args.max_seconds)

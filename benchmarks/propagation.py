@@ -50,30 +50,84 @@ SWEEP = tuple(round(0.30 + 0.05 * k, 2) for k in range(14))  # 0.30 .. 0.95
 
 
 def threshold_sweep(home, thresholds: Sequence[float] = SWEEP) -> dict:
-    """PGA at fixed thresholds, with and without the head: whether *any* threshold separates
-    an object's appearances from its look-alikes (a diagnostic of the features, not a tuning
-    step — the product calibrates without truth)."""
-    from agent.learning import propagate_labels, propagation_embeddings
+    """PGA at fixed thresholds, compared in three spaces — the head and the instance encoder
+    together (what the product uses), the head alone, the stored embeddings alone: whether
+    *any* threshold separates an object's appearances from its look-alikes (a diagnostic of
+    the features, not a tuning step — the product calibrates without truth)."""
+    from agent.learning import learning_table, propagate_labels, propagation_embeddings
     from benchmarks.home import true_labels
     from memory import Memory
     from skills.propagate import PropagationConfig, propagation_metrics
 
     out: dict[str, list] = {}
     with Memory.open(home.memory_dir) as mem:
-        table = mem.node_table(encoder_id=home.encoder_id)
-        truth, is_object = true_labels(home, table)
-        for head in (True, False):
-            emb = propagation_embeddings(table, head)
+        full = learning_table(mem, home.encoder_id)
+        plain = mem.node_table(encoder_id=home.encoder_id)  # no instance vectors
+        truth, is_object = true_labels(home, full)
+        spaces = {
+            "head_instance": propagation_embeddings(full, True),
+            "head": propagation_embeddings(plain, True),
+            "no_head": propagation_embeddings(plain, False),
+        }
+        for name, emb in spaces.items():
             rows = []
             for t in thresholds:
                 cfg = PropagationConfig(threshold=float(t))
-                res = propagate_labels(table, emb, cfg, True, False, head)
+                res = propagate_labels(full, emb, cfg, True, False)
                 prop = res.sources == "propagated"
-                m = propagation_metrics(res.labels, truth, is_object, prop, table.fixed).flat()
+                m = propagation_metrics(res.labels, truth, is_object, prop, full.fixed).flat()
                 rows.append({"threshold": float(t), "propagated": int(prop.sum()),
                              **{k: round(float(m[k]), 4) for k in
                                 ("accuracy", "coverage_mean", "invalid_rate")}})  # fmt: skip
-            out["head" if head else "no_head"] = rows
+            out[name] = rows
+    return out
+
+
+def retrieval_quality(home) -> dict[str, dict[str, float]]:
+    """How well each comparison space finds a taught object among the Reminiscence's crops,
+    before any threshold: per object, the mean of its taught + view nodes (taught image ×11)
+    ranks every Reminiscence node; `map` = mean average precision over the objects,
+    `p_at_10` = precision of the 10 best-scoring images' best nodes (one per image)."""
+    from agent.learning import learning_table, propagation_embeddings
+    from benchmarks.home import true_labels
+    from memory import Memory
+    from skills.propagate import TAUGHT_WEIGHT
+
+    with Memory.open(home.memory_dir) as mem:
+        full = learning_table(mem, home.encoder_id)
+        plain = mem.node_table(encoder_id=home.encoder_id)
+    truth, _ = true_labels(home, full)
+    inst = full.aligned_embeddings()
+    spaces = {
+        "head_instance": propagation_embeddings(full, True),
+        "head": propagation_embeddings(plain, True),
+        "no_head": propagation_embeddings(plain, False),
+    }
+    if inst is not None:
+        spaces["instance"] = inst
+    remi = full.image_kinds == "reminiscence"
+    w = np.where(full.is_initial, TAUGHT_WEIGHT, 1.0)
+    out: dict[str, dict[str, float]] = {}
+    for name, emb in spaces.items():
+        aps, p10 = [], []
+        for oid in home.objects:
+            seeds = full.fixed & (full.labels == oid)
+            proto = (emb[seeds] * w[seeds, None]).sum(0)
+            s = emb[remi] @ (proto / np.linalg.norm(proto))
+            hit = (truth[remi] == oid)[np.argsort(-s)]
+            if not hit.any():
+                continue
+            precision = np.cumsum(hit) / np.arange(1, len(hit) + 1)
+            aps.append(float((precision * hit).sum() / hit.sum()))
+            best: dict[int, int] = {}
+            rows = np.flatnonzero(remi)
+            for r, sc in zip(rows, s, strict=True):
+                img = int(full.image_ids[r])
+                if img not in best or sc > s[best[img]]:
+                    best[img] = int(np.searchsorted(rows, r))
+            top = sorted(best.values(), key=lambda k: -s[k])[:10]
+            p10.append(float(np.mean(truth[rows[top]] == oid)))
+        out[name] = {"map": round(float(np.mean(aps)), 4), "p_at_10": round(float(np.mean(p10)), 4)}
     return out
 
 
@@ -94,6 +148,7 @@ def main(argv: Sequence[str]) -> int:
 
     home = build_home(args.household, n=args.n, seed=args.seed)
     sweep = threshold_sweep(home)
+    quality = retrieval_quality(home)
     raw = score_home(home, views=True, threshold=args.threshold, head=False)
     passive = score_home(home, views=False, threshold=args.threshold)
     pga = score_home(home, views=True, threshold=args.threshold)  # last: the memory keeps it
@@ -113,6 +168,9 @@ def main(argv: Sequence[str]) -> int:
     for size, m in scale.get("sizes", {}).items():
         metrics[f"scale_{size}_seconds"] = round(m["time_s"]["median"], 2)
         metrics[f"scale_{size}_peak_mb"] = round(m["peak_rss_mb"], 1)
+    for name, q in quality.items():
+        metrics[f"retrieval_{name}_map"] = q["map"]
+        metrics[f"retrieval_{name}_p_at_10"] = q["p_at_10"]
     for name, rows in sweep.items():
         accs = [r["accuracy"] for r in rows if r["propagated"] >= 20]
         metrics[f"sweep_{name}_best_accuracy"] = round(max(accs), 4) if accs else float("nan")
@@ -136,17 +194,23 @@ def main(argv: Sequence[str]) -> int:
         "labels on boxes that are not one object (background, merged, part), as a fraction of "
         "propagated labels. The paper reports 79.4 % accuracy and 0.07 % invalid for PGA, 64.5 % "
         "and 83.7 % for PassivePGA. pga_no_head: PGA on the stored embeddings without the "
-        "instance head (`agent/head.py`). sweep_*_best_accuracy: the best accuracy of PGA at any "
-        "fixed threshold 0.30-0.95 with >= 20 propagated labels (truth picks it, so it is an "
-        "upper bound of what a threshold can do with these features; the rows are in the JSON). "
+        "instance head (`agent/head.py`) and without the instance encoder; pga (and passive) "
+        "compare nodes through the head and the instance encoder together "
+        "(`skills/encoders/instance.py`). sweep_*_best_accuracy: the best accuracy of PGA at "
+        "any fixed threshold 0.30-0.95 with >= 20 propagated labels, in each space (truth "
+        "picks it, so it is an upper bound of what a threshold can do with these features; "
+        "the rows are in the JSON). retrieval_*: before any threshold, how well each space "
+        "ranks an object's Reminiscence crops (mean AP over the objects; p_at_10: precision "
+        "of the 10 best images' best nodes). "
         "Scale: synthetic embeddings, "
         "see `benchmarks/propagation_scale.py`: 5,000 nodes for the reference-vs-vectorised "
-        "ratio, 100,000 nodes at 1280 dimensions and 1,000,000 at 256 (the instance head's "
-        "output, what propagation compares); time = median of repeats, peak = process RSS."
+        "ratio, 100,000 nodes at 1280 dimensions and 1,000,000 at 384 (the instance head's "
+        "256 + the instance encoder's 128: what propagation compares); time = median of "
+        "repeats, peak = process RSS."
     )
-    res = results.BenchResult("propagation", args.seed, metrics, targets, notes,
-                              details={"pga": pga, "passive": passive, "pga_no_head": raw,
-                                       "sweep": sweep, "scale": scale})  # fmt: skip
+    details = {"pga": pga, "passive": passive, "pga_no_head": raw, "sweep": sweep,
+               "retrieval": quality, "scale": scale}  # fmt: skip
+    res = results.BenchResult("propagation", args.seed, metrics, targets, notes, details=details)
     path = results.write(res, command_line("propagation", argv))
     for k, v in metrics.items():
         print(f"{k:>40}: {v}")

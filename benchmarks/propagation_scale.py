@@ -15,9 +15,11 @@ the result file):
 
 Embedding width: EfficientNet-Lite0 gives 1280-d features, used wherever the float32 input fits
 in half the memory budget (100k x 1280 = 0.5 GB); at 1,000,000 nodes 1280-d alone would be
-5.1 GB, over the 4 GB budget, so that size uses 256-d (as a projection head or a PCA of the
-1280-d features would give): 1 GB. The dict records the width of every run. The reference runs
-on 256-d: its cost is Python loops over N x K pairs, nearly independent of the width.
+5.1 GB, over the 4 GB budget, so that size uses 384-d — what the product's propagation
+compares: the instance head's 256 dimensions beside the instance encoder's 128
+(`skills.encoders.instance.instance_space`): 1.5 GB. The dict records the width of every run.
+The reference runs on 256-d: its cost is Python loops over N x K pairs, nearly independent of
+the width.
 
 The synthetic graph (`synthetic_graph`): unit vectors around a shared mean direction (post-ReLU
 CNN features are all positive, so unrelated crops are not orthogonal); 50 personal objects, each
@@ -53,7 +55,7 @@ from skills.propagate import (
 )
 
 FEATURE_DIM = 1280  # EfficientNet-Lite0 avg-pool width
-PROJECTED_DIM = 256  # used where 1280-d input does not fit the budget
+PROJECTED_DIM = 384  # head (256) + instance encoder (128); where 1280-d does not fit the budget
 REFERENCE_DIM = 256
 MEMORY_BUDGET_GB = 4.0  # the bound for 1,000,000 nodes x 50 objects
 SEED_VIEWS = 10  # rotate-and-capture views per object (paper: A = 10), plus 1 taught image

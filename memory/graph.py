@@ -37,13 +37,16 @@ class NodesMixin(Base):
         is_initial: Sequence[bool] | np.ndarray | None = None,
         *,
         crops: Sequence[bytes | None] | None = None,
+        aligned: dict[str, np.ndarray] | None = None,
     ) -> list[int]:
         """Add N object nodes of one image; returns their ids in order.
 
         ``boxes`` (N, 4) x1, y1, x2, y2 [px]; ``embeddings`` (N, D) float32, stored as one
         ``.npy`` file; ``labels`` object ids (``None``/-1 for none) with one ``source`` for all
         labelled nodes; ``confidence`` a scalar or per node; ``is_initial`` marks the node of
-        the image first shown in a teach; ``crops`` optional encoded crop per node.
+        the image first shown in a teach; ``crops`` optional encoded crop per node;
+        ``aligned`` other encoders' (N, D') vectors of the same nodes, by encoder id, stored
+        as files aligned to the first (schema v2), in the same transaction.
         """
         b = check_boxes(boxes)
         n = b.shape[0]
@@ -58,6 +61,9 @@ class NodesMixin(Base):
             raise ValueError(f"{len(initial)} is_initial values for {n} nodes")
         if crops is not None and len(crops) != n:
             raise ValueError(f"{len(crops)} crops for {n} nodes")
+        side = {k: check_embeddings(v, n) for k, v in (aligned or {}).items()}
+        if encoder_id in side:
+            raise ValueError(f"aligned embeddings need another encoder than {encoder_id!r}")
         if n == 0:
             return []
         with self._tx() as conn:
@@ -70,6 +76,8 @@ class NodesMixin(Base):
                 " VALUES (?, ?, ?, ?, ?, ?) RETURNING id",
                 (image_id, rel, encoder_id, n, e.shape[1], self._now()),
             ).fetchone()
+            for side_id, matrix in side.items():
+                self._insert_aligned(conn, emb_id, image_id, side_id, matrix)
             crop_paths: list[str | None] = []
             for crop in crops or [None] * n:
                 if crop is None:
@@ -103,6 +111,67 @@ class NodesMixin(Base):
             ).fetchall()
             return [int(r[0]) for r in rows]
 
+    def _insert_aligned(
+        self, conn: sqlite3.Connection, emb_id: int, image_id: int, encoder_id: str, e: np.ndarray
+    ) -> None:
+        rel = self._blobs.new_path("embeddings", ".npy")
+        self._write_blob(rel, npy_bytes(e))
+        conn.execute(
+            "INSERT INTO embeddings(image, path, encoder_id, rows, dim, created, aligned_to)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?)",
+            (image_id, rel, encoder_id, e.shape[0], e.shape[1], self._now(), emb_id),
+        )
+
+    def missing_aligned(self, encoder_id: str) -> list[tuple[int, int, np.ndarray]]:
+        """Embedding files (of nodes) without an aligned file of ``encoder_id``: a list of
+        (embedding file id, image id, (rows, 4) boxes by row; NaN rows have no node)."""
+        with self._read() as conn:
+            files = conn.execute(
+                "SELECT e.id, e.image, e.rows FROM embeddings e WHERE e.aligned_to IS NULL"
+                " AND EXISTS (SELECT 1 FROM nodes n WHERE n.embedding = e.id)"
+                " AND NOT EXISTS (SELECT 1 FROM embeddings a WHERE a.aligned_to = e.id"
+                " AND a.encoder_id = ?) ORDER BY e.id",
+                (encoder_id,),
+            ).fetchall()
+            out = []
+            for emb_id, image_id, rows in files:
+                boxes = np.full((int(rows), 4), np.nan)
+                for r, x1, y1, x2, y2 in conn.execute(
+                    "SELECT row, x1, y1, x2, y2 FROM nodes WHERE embedding = ?", (emb_id,)
+                ):
+                    boxes[int(r)] = (x1, y1, x2, y2)
+                out.append((int(emb_id), int(image_id), boxes))
+        return out
+
+    def add_aligned(self, embedding_id: int, embeddings: np.ndarray, encoder_id: str) -> None:
+        """Store ``encoder_id``'s vectors aligned to embedding file ``embedding_id`` (one row
+        per row of it; rows without a node may be zeros). Replaces an older one."""
+        with self._tx() as conn:
+            row = conn.execute(
+                "SELECT image, rows, encoder_id, aligned_to FROM embeddings WHERE id = ?",
+                (int(embedding_id),),
+            ).fetchone()
+            if row is None:
+                raise UnknownRecordError(f"no embedding file {embedding_id}")
+            image_id, rows, base_encoder, aligned_to = row
+            if aligned_to is not None or base_encoder == encoder_id:
+                raise ValueError(f"embedding file {embedding_id} cannot take aligned vectors")
+            e = np.asarray(embeddings)
+            if e.dtype != np.float32 or e.ndim != 2 or e.shape[0] != rows or e.shape[1] == 0:
+                raise ValueError(f"aligned embeddings must be float32 ({rows}, D), got {e.shape}")
+            if not np.isfinite(e).all():
+                raise ValueError("aligned embeddings must be finite")
+            old = conn.execute(
+                "SELECT path FROM embeddings WHERE aligned_to = ? AND encoder_id = ?",
+                (int(embedding_id), encoder_id),
+            ).fetchall()
+            conn.execute(
+                "DELETE FROM embeddings WHERE aligned_to = ? AND encoder_id = ?",
+                (int(embedding_id), encoder_id),
+            )
+            self._insert_aligned(conn, int(embedding_id), int(image_id), encoder_id, e)
+            self._tx.delete_after_commit([r[0] for r in old])
+
     def _require_objects(self, conn: sqlite3.Connection, labels: Sequence[int | None]) -> None:
         wanted = sorted({x for x in labels if x is not None})
         if not wanted:
@@ -123,9 +192,14 @@ class NodesMixin(Base):
         return None if row["crop"] is None else self._blobs.read_bytes(row["crop"])
 
     def node_table(
-        self, kind: str | Sequence[str] | None = None, encoder_id: str | None = None
+        self,
+        kind: str | Sequence[str] | None = None,
+        encoder_id: str | None = None,
+        aligned: str | None = None,
     ) -> NodeTable:
-        """Every node (of images of ``kind``, made by ``encoder_id``) as numpy arrays."""
+        """Every node (of images of ``kind``, made by ``encoder_id``) as numpy arrays; with
+        ``aligned``, also where that encoder's aligned vectors are
+        (``NodeTable.aligned_embeddings``)."""
         kinds = image_kinds(kind)
         clauses: list[str] = []
         params: list[Any] = []
@@ -142,11 +216,14 @@ class NodesMixin(Base):
             rows = cur.execute(
                 "SELECT n.id, n.image, i.kind, n.x1, n.y1, n.x2, n.y2, n.encoder_id,"
                 " coalesce(n.label, -1), coalesce(n.label_source, ''), n.confidence,"
-                " n.is_initial, e.path, n.row FROM nodes n JOIN images i ON i.id = n.image"
-                f" JOIN embeddings e ON e.id = n.embedding {where} ORDER BY n.id",
-                params,
+                " n.is_initial, e.path, n.row, a.path FROM nodes n JOIN images i ON i.id = n.image"
+                " JOIN embeddings e ON e.id = n.embedding LEFT JOIN embeddings a"
+                f" ON a.aligned_to = n.embedding AND a.encoder_id = ? {where} ORDER BY n.id",
+                [aligned or "", *params],
             ).fetchall()
-        cols = list(zip(*rows, strict=True)) if rows else [()] * 14
+        cols = list(zip(*rows, strict=True)) if rows else [()] * 15
+        side: dict[str, int] = {}
+        side_index = [-1 if p is None else side.setdefault(p, len(side)) for p in cols[14]]
         files: dict[str, int] = {}
         file_index = [files.setdefault(p, len(files)) for p in cols[12]]
         n = len(rows)
@@ -166,6 +243,8 @@ class NodesMixin(Base):
             embedding_files=tuple(files),
             embedding_file_index=np.asarray(file_index, dtype=np.int64),
             embedding_rows=np.asarray(cols[13], dtype=np.int64),
+            aligned_files=tuple(side),
+            aligned_file_index=np.asarray(side_index, dtype=np.int64) if aligned else None,
         )
 
     def set_labels(

@@ -82,9 +82,19 @@ class MaintenanceMixin(Base):
             refs = referenced_blobs(conn)
             embeddings = conn.execute(
                 "SELECT e.id, e.path, e.rows, e.dim, max(n.row),"
-                " sum(n.encoder_id IS NOT e.encoder_id), sum(n.image IS NOT e.image)"
+                " sum(n.id IS NOT NULL AND n.encoder_id IS NOT e.encoder_id),"
+                " sum(n.id IS NOT NULL AND n.image IS NOT e.image)"
                 " FROM embeddings e LEFT JOIN nodes n ON n.embedding = e.id GROUP BY e.id"
             ).fetchall()
+            for emb_id, a_rows, a_image, b_rows, b_image, b_aligned in conn.execute(
+                "SELECT a.id, a.rows, a.image, b.rows, b.image, b.aligned_to FROM embeddings a"
+                " JOIN embeddings b ON b.id = a.aligned_to"
+            ):  # aligned files: row r is the node of row r of the file they are aligned to
+                if a_rows != b_rows or a_image != b_image or b_aligned is not None:
+                    problems.append(
+                        f"embedding file {emb_id}: rows or image differ from the file it is"
+                        " aligned to"
+                    )
         missing = [(w, i, rel) for w, i, rel in refs if not self._blobs.exists(rel)]
         if missing:  # another process may have deleted rows (then files) since we read them
             with self._read() as conn:

@@ -38,6 +38,9 @@ class NodeTable:
     embedding_files: tuple[str, ...]  # relative paths, indexed by embedding_file_index
     embedding_file_index: np.ndarray  # (N,) int64
     embedding_rows: np.ndarray  # (N,) int64
+    # the files aligned to each node's embedding file (`node_table(aligned=...)`), -1 = none
+    aligned_files: tuple[str, ...] = ()
+    aligned_file_index: np.ndarray | None = None  # (N,) int64
 
     def __len__(self) -> int:
         return int(self.ids.shape[0])
@@ -70,6 +73,23 @@ class NodeTable:
         out = np.empty((len(self), dims.pop()), dtype=np.float32)
         for i, m in enumerate(mapped):
             where = np.flatnonzero(self.embedding_file_index == i)
+            out[where] = m[self.embedding_rows[where]]
+        return out
+
+    def aligned_embeddings(self) -> np.ndarray | None:
+        """The ``(N, D)`` float32 vectors of the aligned encoder asked for in
+        ``node_table(aligned=...)``, row for row with ``embeddings()``; None when it was not
+        asked for or some node has none (an older memory: see ``Memory.missing_aligned``)."""
+        idx = self.aligned_file_index
+        if idx is None or len(self) == 0 or (idx < 0).any():
+            return None
+        mapped = [self._load(rel) for rel in self.aligned_files]
+        dims = {m.shape[1] for m in mapped}
+        if len(dims) != 1:
+            raise MemoryStoreError(f"aligned embeddings of sizes {sorted(dims)} in one table")
+        out = np.empty((len(self), dims.pop()), dtype=np.float32)
+        for i, m in enumerate(mapped):
+            where = np.flatnonzero(idx == i)
             out[where] = m[self.embedding_rows[where]]
         return out
 

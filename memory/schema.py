@@ -138,8 +138,20 @@ _V1 = (
     "CREATE INDEX models_teach ON models(teach) WHERE teach IS NOT NULL",
 )
 
+# v2: an embedding file may be *aligned* to another one of the same image — row r of both
+# describes the same node — so a second encoder's vectors (the instance encoder,
+# `skills.encoders.instance`) live beside the first's without a node per encoder. Deleting
+# the image, or the file it is aligned to, deletes it.
+_V2 = (
+    "ALTER TABLE embeddings ADD COLUMN aligned_to INTEGER"
+    " REFERENCES embeddings(id) ON DELETE CASCADE",
+    "CREATE UNIQUE INDEX embeddings_aligned ON embeddings(aligned_to, encoder_id)"
+    " WHERE aligned_to IS NOT NULL",
+)
+
 MIGRATIONS: tuple[Migration, ...] = (
     Migration(1, "initial schema: users, objects, images, nodes, models, teach journal", _V1),
+    Migration(2, "aligned embedding files (a second encoder's vectors of the same nodes)", _V2),
 )
 
 

@@ -1,4 +1,5 @@
-"""The migration mechanism, run v1 → v2 with a throwaway v2, and newer databases refused."""
+"""The migration mechanism, run on the v1 fixture with a throwaway next migration, the real
+v2 (aligned embedding files), and newer databases refused."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import shutil
 import sqlite3
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from memory import Memory, MemoryStoreError, MemoryVersionError, Migration
@@ -13,6 +15,7 @@ from memory.paths import BACKUP_DIR, DB_NAME
 from memory.schema import MIGRATIONS, check_migrations
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "memory_v1"
+NEXT = len(MIGRATIONS) + 1  # the version a throwaway test migration takes
 
 
 def _colour_from_name(conn: sqlite3.Connection) -> None:
@@ -20,7 +23,7 @@ def _colour_from_name(conn: sqlite3.Connection) -> None:
 
 
 V2 = Migration(
-    2,
+    NEXT,
     "objects get a colour (throwaway test migration)",
     (
         "ALTER TABLE objects ADD COLUMN colour TEXT",
@@ -45,9 +48,9 @@ def _version(db: Path) -> int:
         conn.close()
 
 
-def test_the_fixture_migrates_to_v2_and_keeps_its_data(v1: Path) -> None:
+def test_the_fixture_migrates_to_the_next_version_and_keeps_its_data(v1: Path) -> None:
     with Memory.open(v1, migrations=(*MIGRATIONS, V2)) as mem:
-        assert mem.schema_version == 2
+        assert mem.schema_version == NEXT
         colours = dict(mem._conn.execute("SELECT name, colour FROM objects").fetchall())
         assert colours == {"wallet": "brown", "sleeping pills": None}
         assert [o.name for o in mem.list_objects()] == ["wallet", "sleeping pills"]
@@ -55,9 +58,9 @@ def test_the_fixture_migrates_to_v2_and_keeps_its_data(v1: Path) -> None:
         assert mem.check() == []
     backups = list((v1 / BACKUP_DIR).glob("memory-v1-*.sqlite3"))
     assert len(backups) == 1 and _version(backups[0]) == 1
-    # Reopening with v2 code does not migrate again; v1 code now refuses the v2 database.
+    # Reopening with that code does not migrate again; older code now refuses the database.
     with Memory.open(v1, migrations=(*MIGRATIONS, V2)) as mem:
-        assert mem.schema_version == 2
+        assert mem.schema_version == NEXT
     with pytest.raises(MemoryVersionError):
         Memory.open(v1)
 
@@ -66,10 +69,12 @@ def test_a_failing_migration_changes_nothing(v1: Path) -> None:
     def boom(conn: sqlite3.Connection) -> None:
         raise RuntimeError("half way")
 
-    broken = Migration(2, "fails after its DDL", ("ALTER TABLE objects ADD COLUMN x",), apply=boom)
-    with pytest.raises(MemoryStoreError, match="unchanged at version 1"):
+    broken = Migration(
+        NEXT, "fails after its DDL", ("ALTER TABLE objects ADD COLUMN x",), apply=boom
+    )
+    with pytest.raises(MemoryStoreError, match=f"unchanged at version {NEXT - 1}"):
         Memory.open(v1, migrations=(*MIGRATIONS, broken))
-    assert _version(v1 / DB_NAME) == 1
+    assert _version(v1 / DB_NAME) == NEXT - 1  # the real migrations before it did run
     with Memory.open(v1) as mem:
         columns = [r[1] for r in mem._conn.execute("PRAGMA table_info(objects)")]
         assert "x" not in columns
@@ -78,7 +83,7 @@ def test_a_failing_migration_changes_nothing(v1: Path) -> None:
 
 def test_a_table_rebuild_migration_runs_with_foreign_keys_off(v1: Path) -> None:
     rebuild = Migration(
-        2,
+        NEXT,
         "rebuild users with a new column (SQLite's twelve-step procedure)",
         (
             "CREATE TABLE users_new (id INTEGER PRIMARY KEY, name TEXT NOT NULL,"
@@ -97,9 +102,9 @@ def test_a_table_rebuild_migration_runs_with_foreign_keys_off(v1: Path) -> None:
 
 
 def test_migrations_must_be_numbered_in_order() -> None:
-    assert check_migrations(MIGRATIONS) == 1
+    assert check_migrations(MIGRATIONS) == len(MIGRATIONS) == 2
     with pytest.raises(ValueError, match="numbered"):
-        check_migrations((*MIGRATIONS, Migration(3, "gap", ("SELECT 1",))))
+        check_migrations((*MIGRATIONS, Migration(NEXT + 1, "gap", ("SELECT 1",))))
     with pytest.raises(ValueError, match="does nothing"):
         Migration(2, "empty")
 
@@ -117,3 +122,20 @@ def test_a_newer_database_is_refused_and_left_byte_for_byte(tmp_path: Path, dige
     assert "upgrade pga" in str(err.value)
     assert digest(root / DB_NAME) == before
     assert not (root / BACKUP_DIR).exists()
+
+
+def test_v2_gives_the_fixture_aligned_embedding_files(v1: Path) -> None:
+    with Memory.open(v1) as mem:
+        assert mem.schema_version == 2
+        columns = [r[1] for r in mem._conn.execute("PRAGMA table_info(embeddings)")]
+        assert "aligned_to" in columns
+        table = mem.node_table(aligned="side/v1")
+        assert table.aligned_embeddings() is None  # the fixture's files have none yet
+        todo = mem.missing_aligned("side/v1")
+        assert todo and all(np.isfinite(b).all() for _, _, b in todo)
+        for emb_id, _, boxes in todo:
+            mem.add_aligned(emb_id, np.ones((len(boxes), 3), np.float32), "side/v1")
+        side = mem.node_table(aligned="side/v1").aligned_embeddings()
+        assert side is not None and side.shape == (8, 3)
+        assert mem.missing_aligned("side/v1") == []
+        assert mem.check() == []

@@ -26,9 +26,9 @@ def test_a_new_memory_has_the_schema_and_the_pragmas(mem: Memory) -> None:
     assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     assert conn.execute("PRAGMA foreign_keys").fetchone()[0] == 1
     assert conn.execute("PRAGMA synchronous").fetchone()[0] == {"NORMAL": 1, "FULL": 2}[SYNCHRONOUS]
-    assert conn.execute("PRAGMA user_version").fetchone()[0] == len(MIGRATIONS) == 1
+    assert conn.execute("PRAGMA user_version").fetchone()[0] == len(MIGRATIONS) == 2
     assert conn.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
-    assert mem.schema_version == 1
+    assert mem.schema_version == 2
     assert mem.check() == []
     indexes = {r[0] for r in conn.execute("SELECT name FROM sqlite_schema WHERE type = 'index'")}
     assert {"nodes_image", "nodes_label", "images_scene", "models_latest"} <= indexes
