@@ -25,6 +25,8 @@ MOVED_RADIUS = 0.03  # [m] a grounded object further than this from where it was
 SAFE_RELEASE = 0.25  # [m] TCP height over the tray when putting down what a restart found held
 STILL_SPEED = 0.02  # [rad/s] joint speed below which a stopped arm counts as at rest
 STILL_TIMEOUT = 2.0  # [s] how long a restart waits for the stopped arm to come to rest
+RECOVERY_GRACE_S = 8.0  # [s] a node that is back may take this long to answer again
+RECOVERY_RETRY_S = 0.5  # [s] between tries of the recovery in that time
 LOST_ROBOT = (
     "I've lost contact with the robot, so I stopped. I'll move the arm home when it's back."
 )
@@ -168,7 +170,18 @@ class Agent:
             )
         if not self._needs_recovery:
             return None
-        said = self.safe_pose()
+        deadline = time.monotonic() + RECOVERY_GRACE_S
+        while True:
+            try:
+                said = self.safe_pose()
+                break
+            except RobotUnavailable:
+                # A node that has just come back (restarted, or resumed after hanging) may
+                # miss its first queries while it catches up: a few seconds' grace before
+                # the person is told (fault bench: 1 of 3 resumed hangs failed here).
+                if time.monotonic() > deadline or not getattr(self.robot, "alive", True):
+                    raise
+                time.sleep(RECOVERY_RETRY_S)
         self._needs_recovery = False
         return said
 

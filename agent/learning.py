@@ -424,13 +424,19 @@ def propagation_embeddings(table, head: bool = True) -> np.ndarray:
 
 
 def propagate_labels(
-    table, emb=None, config=None, views: bool = True, calibrate: bool = True, head: bool = True
+    table,
+    emb=None,
+    config=None,
+    views: bool = True,
+    calibrate: bool = True,
+    head: bool = True,
+    passes: int = PASSES,
 ):
     """Propagate a node table's taught / view / corrected labels (Sec. III-C), in memory.
 
     `views=False` is PassivePGA: only the taught images seed it, the views stay out of the
     graph. Without a `config` the threshold is calibrated on the table itself
-    (`calibrated_threshold`) and propagation makes PASSES pass(es); an object gets at most one
+    (`calibrated_threshold`) and propagation makes `passes` pass(es); an object gets at most one
     node per image. Without `emb` the nodes are compared through the instance head and the
     instance encoder (`propagation_embeddings`).
     """
@@ -459,7 +465,7 @@ def propagate_labels(
         config = PropagationConfig()
         if calibrate:
             t = calibrated_threshold(*args, table.image_ids[active], config)
-            config = replace(config, threshold=t, max_iterations=PASSES)
+            config = replace(config, threshold=t, max_iterations=passes)
     result = propagate(*args, config)
     new = one_per_image(result.labels, result.confidence, table.image_ids[active], fixed)
     rows = np.flatnonzero(active)
@@ -478,12 +484,13 @@ def run_propagation(
     views: bool = True,
     calibrate: bool = True,
     head: bool = True,
+    passes: int = PASSES,
 ) -> PropagationStats:
     """`propagate_labels` over the memory's nodes, written back as "propagated" labels."""
     t0 = time.monotonic()
     table = learning_table(memory, encoder_id)
     memory.clear_labels(source="propagated")
-    res = propagate_labels(table, None, config, views, calibrate, head)
+    res = propagate_labels(table, None, config, views, calibrate, head, passes)
     prop = res.sources == "propagated"
     if prop.any():
         memory.set_labels(table.ids[prop], res.labels[prop], "propagated", res.confidence[prop])

@@ -20,8 +20,10 @@ from benchmarks import results
 from benchmarks.cli import command_line
 
 
-def score_home(home, views: bool, threshold: float | None, head: bool = True) -> dict[str, float]:
-    from agent.learning import run_propagation
+def score_home(
+    home, views: bool, threshold: float | None, head: bool = True, passes: int | None = None
+) -> dict[str, float]:
+    from agent.learning import PASSES, run_propagation
     from benchmarks.home import true_labels
     from memory import Memory
     from skills.propagate import PropagationConfig, propagation_metrics
@@ -29,9 +31,9 @@ def score_home(home, views: bool, threshold: float | None, head: bool = True) ->
     cfg = PropagationConfig(threshold=threshold) if threshold is not None else None
     with Memory.open(home.memory_dir) as mem:
         t0 = time.monotonic()
-        stats = run_propagation(
-            mem, home.encoder_id, cfg, views=views, calibrate=threshold is None, head=head
-        )
+        calibrate = threshold is None
+        stats = run_propagation(mem, home.encoder_id, cfg, views=views, calibrate=calibrate,
+                                head=head, passes=passes or PASSES)  # fmt: skip
         seconds = time.monotonic() - t0
         table = mem.node_table(encoder_id=home.encoder_id)
         truth, is_object = true_labels(home, table)
@@ -145,17 +147,20 @@ def main(argv: Sequence[str]) -> int:
 
     from benchmarks.home import build_home
     from benchmarks.propagation_scale import scale_benchmark
+    from skills.propagate import MAX_ITERATIONS
 
     home = build_home(args.household, n=args.n, seed=args.seed)
     sweep = threshold_sweep(home)
     quality = retrieval_quality(home)
     raw = score_home(home, views=True, threshold=args.threshold, head=False)
+    paper = score_home(home, views=True, threshold=args.threshold, passes=MAX_ITERATIONS)
     passive = score_home(home, views=False, threshold=args.threshold)
     pga = score_home(home, views=True, threshold=args.threshold)  # last: the memory keeps it
     sizes = tuple(int(s) for s in args.scale.split(",") if s)
     scale = scale_benchmark(sizes=sizes, seed=args.seed) if sizes else {}
     metrics: dict[str, float] = {}
-    for name, m in (("pga", pga), ("passive", passive), ("pga_no_head", raw)):
+    for name, m in (("pga", pga), ("passive", passive), ("pga_no_head", raw),
+                    ("pga_paper_passes", paper)):  # fmt: skip
         for k, v in m.items():
             metrics[f"{name}_{k}"] = round(v, 4) if isinstance(v, float) else v
     ref = scale.get("reference", {})
@@ -194,7 +199,8 @@ def main(argv: Sequence[str]) -> int:
         "labels on boxes that are not one object (background, merged, part), as a fraction of "
         "propagated labels. The paper reports 79.4 % accuracy and 0.07 % invalid for PGA, 64.5 % "
         "and 83.7 % for PassivePGA. pga_no_head: PGA on the stored embeddings without the "
-        "instance head (`agent/head.py`) and without the instance encoder; pga (and passive) "
+        "instance head (`agent/head.py`) and without the instance encoder; pga_paper_passes: PGA "
+        "with the paper's up to 3 passes instead of the product's 1; pga (and passive) "
         "compare nodes through the head and the instance encoder together "
         "(`skills/encoders/instance.py`). sweep_*_best_accuracy: the best accuracy of PGA at "
         "any fixed threshold 0.30-0.95 with >= 20 propagated labels, in each space (truth "
@@ -208,7 +214,8 @@ def main(argv: Sequence[str]) -> int:
         "256 + the instance encoder's 128: what propagation compares); time = median of "
         "repeats, peak = process RSS."
     )
-    details = {"pga": pga, "passive": passive, "pga_no_head": raw, "sweep": sweep,
+    details = {"pga": pga, "passive": passive, "pga_no_head": raw, "pga_paper_passes": paper,
+               "sweep": sweep,
                "retrieval": quality, "scale": scale}  # fmt: skip
     res = results.BenchResult("propagation", args.seed, metrics, targets, notes, details=details)
     path = results.write(res, command_line("propagation", argv))

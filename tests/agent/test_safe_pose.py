@@ -69,3 +69,32 @@ def test_restart_with_the_object_gripped_at_the_table_puts_it_on_the_tray(
     book = {o["name"]: o for o in robot.sim_objects()}["book_10"]
     assert not book["held"]
     assert math.dist(book["pos"][:2], agent.grasper.handover[:2]) < 0.08, "on the tray"
+
+
+def test_a_node_that_is_back_but_slow_to_answer_gets_a_moment(monkeypatch) -> None:
+    """Resumed after hanging, a node may miss its first queries; the recovery waits for it
+    (a few seconds) instead of telling the person the robot is gone."""
+    import agent.core as core
+    from skills.robot import RobotUnavailable
+
+    monkeypatch.setattr(core, "RECOVERY_RETRY_S", 0.01)
+    calls = []
+
+    def safe_pose():
+        calls.append(1)
+        if len(calls) < 3:
+            raise RobotUnavailable("robot node 'sim' is not answering")
+        return None
+
+    agent = SimpleNamespace(robot=SimpleNamespace(alive=True), robot_lost=None,
+                            _needs_recovery=True, safe_pose=safe_pose)  # fmt: skip
+    assert Agent.ensure_robot(agent) is None  # type: ignore[arg-type]
+    assert len(calls) == 3 and agent._needs_recovery is False
+    # a node that is gone for good still fails, once the grace is over
+    calls.clear()
+    monkeypatch.setattr(core, "RECOVERY_GRACE_S", 0.05)
+    agent._needs_recovery = True
+    agent.safe_pose = lambda: (_ for _ in ()).throw(RobotUnavailable("not answering"))
+    with pytest.raises(RobotUnavailable):
+        Agent.ensure_robot(agent)  # type: ignore[arg-type]
+    assert agent._needs_recovery is True
