@@ -4,7 +4,9 @@
 `teach`), then records — for scoring only — which sim object each node's box shows, by
 re-laying each Reminiscence table (the sampler is deterministic) and matching boxes to the
 sim's true boxes. Homes are cached on disk by their parameters, so re-running a benchmark
-does not redo an hour of robot work.
+does not redo an hour of robot work; an interrupted build keeps the tables it has captured
+(the Reminiscence resumes) and teaches every object again, and a teach that fails (the object
+slipped out of the gripper) is rolled back and shown again on another table.
 """
 
 from __future__ import annotations
@@ -15,18 +17,20 @@ import logging
 import shutil
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from skills.boxes import iou
+from skills.errors import PgaError
 
 log = logging.getLogger(__name__)
 
 CACHE = Path(tempfile.gettempdir()) / "pga-bench-homes"
 TEACH_SEED = 90_000  # tables used while teaching, far from Reminiscence / test seeds
 MATCH_IOU = 0.5  # a node shows a sim object when its box overlaps the true box this much
+TEACH_ATTEMPTS = 3  # a teach that fails (the object slipped) is rolled back and shown again
 
 
 @dataclass
@@ -36,6 +40,7 @@ class Home:
     objects: dict[int, dict]  # memory object id -> {"owner", "name", "instance", ...}
     truth: dict[int, str]  # node id -> sim instance it shows ("" = not an object)
     encoder_id: str
+    untaught: list[str] = field(default_factory=list)  # personal objects no teach managed
 
 
 def _progress(fraction: float, message: str) -> None:
@@ -101,12 +106,20 @@ def build_home(
     if done.exists() and not refresh:
         info = json.loads(done.read_text())
         return Home(household, folder / "memory", {int(k): v for k, v in info["objects"].items()},
-                    {int(k): v for k, v in info["truth"].items()}, encoder.encoder_id)  # fmt: skip
-    if folder.exists():
+                    {int(k): v for k, v in info["truth"].items()}, encoder.encoder_id,
+                    info.get("untaught", []))  # fmt: skip
+    if refresh and folder.exists():
         shutil.rmtree(folder)
-    folder.mkdir(parents=True)
+    folder.mkdir(parents=True, exist_ok=True)
+    if (folder / "memory").exists():  # an interrupted build: keep its Reminiscence, re-teach
+        with Memory.open(folder / "memory") as mem:
+            for session in mem.unfinished_teaches():
+                mem.rollback_teach(session.id)
+            for obj in mem.list_objects():
+                mem.forget_object(obj.id)
     objects: dict[int, dict] = {}
     teaches: dict[int, tuple[str, dict]] = {}
+    untaught: list[str] = []
     with (
         start_sim("--fast", "--household", household, robot="home") as node,
         RobotClient("home", [node.endpoint]) as robot,
@@ -117,10 +130,25 @@ def build_home(
         remember(robot, mem, encoder, household, n=n, seed=seed, progress=_progress)
         for k, p in enumerate(personal):
             print(f"{household}: teaching {p.owner}'s {p.name}", file=sys.stderr)
-            robot.sim_reset("sparse", TEACH_SEED + k, household=household)
-            robot.sim_place(p.instance, spot="show")
-            truth_boxes = {o["name"]: o["box"] for o in robot.sim_objects(boxes=True) if "box" in o}
-            result = teach(robot, mem, encoder, p.owner, p.name, p.paraphrases, n_views=views)
+            for attempt in range(TEACH_ATTEMPTS):  # as a person would show it again
+                seed = TEACH_SEED + k + 1000 * attempt
+                robot.sim_reset("sparse", seed, household=household)
+                robot.sim_place(p.instance, spot="show")
+                truth_boxes = {
+                    o["name"]: o["box"] for o in robot.sim_objects(boxes=True) if "box" in o
+                }
+                try:
+                    result = teach(robot, mem, encoder, p.owner, p.name, p.paraphrases,
+                                   n_views=views)  # fmt: skip
+                    break
+                except PgaError as exc:
+                    print(f"  teaching failed ({exc}); showing it again", file=sys.stderr)
+                    for session in mem.unfinished_teaches():
+                        mem.rollback_teach(session.id)
+            else:  # recorded, and said by the benchmarks that use the home
+                print(f"  {p.instance} could not be taught; left out", file=sys.stderr)
+                untaught.append(p.instance)
+                continue
             teaches[result.teach_id] = (p.instance, truth_boxes)
             mem.advance_teach(result.teach_id, "done")
             objects[result.object_id] = {
@@ -129,8 +157,8 @@ def build_home(
                 "views": result.views,
             }  # fmt: skip
         truth = node_truth(robot, mem, encoder.encoder_id, teaches)
-    done.write_text(json.dumps({"objects": objects, "truth": truth}))
-    return Home(household, folder / "memory", objects, truth, encoder.encoder_id)
+    done.write_text(json.dumps({"objects": objects, "truth": truth, "untaught": untaught}))
+    return Home(household, folder / "memory", objects, truth, encoder.encoder_id, untaught)
 
 
 def true_labels(home: Home, table) -> tuple[np.ndarray, np.ndarray]:

@@ -217,6 +217,11 @@ def main(argv: Sequence[str]) -> int:
     details = {"pga": pga, "passive": passive, "pga_no_head": raw, "pga_paper_passes": paper,
                "sweep": sweep,
                "retrieval": quality, "scale": scale}  # fmt: skip
+    if home.untaught:
+        notes += (
+            f" Not taught (the teach failed three times: {', '.join(home.untaught)}); "
+            "left out of the home's objects."
+        )
     res = results.BenchResult("propagation", args.seed, metrics, targets, notes, details=details)
     path = results.write(res, command_line("propagation", argv))
     for k, v in metrics.items():
