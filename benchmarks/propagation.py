@@ -222,7 +222,9 @@ def main(argv: Sequence[str]) -> int:
             f" Not taught (the teach failed three times: {', '.join(home.untaught)}); "
             "left out of the home's objects."
         )
-    res = results.BenchResult("propagation", args.seed, metrics, targets, notes, details=details)
+    # the household is demo; another household's run is kept beside it
+    name = "propagation" if args.household == "demo" else f"propagation_{args.household}"
+    res = results.BenchResult(name, args.seed, metrics, targets, notes, details=details)
     path = results.write(res, command_line("propagation", argv))
     for k, v in metrics.items():
         print(f"{k:>40}: {v}")
