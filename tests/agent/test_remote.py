@@ -26,10 +26,10 @@ from agent.remote.names import RemoteKeys, is_loopback
 from agent.remote.security import Login, client_config, resolve, to_zenoh
 from agent.remote.users import UserStore
 from agent.simproc import free_port
+from tests.conftest import PASSWORDS, ROLES
 
 ROOT = Path(__file__).resolve().parents[2]
-PASSWORDS = {"Sam": "sam-secret-1", "Alex": "alex-secret-1", "Vic": "vic-secret-1"}
-ROLES = {"Sam": "owner", "Alex": "owner", "Vic": "viewer"}
+
 START_TIMEOUT = 30.0  # [s]
 
 # A service with the echo agent, plus a stand-in for the robot node's trajectory key on the
@@ -102,15 +102,6 @@ def _serve_cli(args: list[str], tmp: Path) -> subprocess.Popen:
     code = "import sys; from agent.remote_cli import main; sys.exit(main(sys.argv[1:]))"
     cmd = [sys.executable, "-c", code, "serve", *args, "--ready-file", str(ready)]
     return _start(cmd, ready, tmp / f"{ready.name}.log")
-
-
-@pytest.fixture(scope="module")
-def auth_dir(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("auth")
-    store = UserStore(root)
-    for name, password in PASSWORDS.items():
-        store.add(name, ROLES[name], password)
-    return root
 
 
 @pytest.fixture(scope="module")

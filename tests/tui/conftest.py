@@ -218,3 +218,12 @@ def fake() -> FakeService:
 def make_fake() -> type[FakeService]:
     """The fake's class, for tests that configure it (`make_fake(block_fetch=True)`)."""
     return FakeService
+
+
+async def until(pilot, condition, timeout: float = 5.0) -> None:
+    """Let the app run until `condition()` holds (AssertionError after `timeout` s)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError("timed out waiting")
+        await pilot.pause(0.02)

@@ -8,6 +8,7 @@ import time
 
 import pytest
 
+from tests.tui.conftest import until
 from tui.app import ChatApp
 from tui.household import Choice
 from tui.screens import HelpScreen, PickerScreen
@@ -36,14 +37,6 @@ async def settle(pilot) -> None:
     await pilot.app.workers.wait_for_complete()
     await pilot.pause()
     await pilot.pause()
-
-
-async def until(pilot, condition, timeout: float = 5.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            raise AssertionError("timed out waiting")
-        await pilot.pause(0.02)
 
 
 @pytest.mark.asyncio

@@ -19,14 +19,15 @@ from agent.remote.security import Login, resolve
 from agent.remote.server import RemoteServer, ServeConfig
 from agent.remote.users import UserStore
 from agent.simproc import free_port
+from tests.conftest import PASSWORDS
+from tests.tui.conftest import until
 from tui import cli
 from tui.app import ChatApp
 from tui.remote import RemoteChatService
 from tui.widgets import CameraPane, ChatMessage, MemoryPanel, ProgressPanel, PromptInput
 
 SIZE = (150, 45)
-PASSWORDS = {"Alex": "alex-secret-1", "Sam": "sam-secret-1", "Vic": "vic-secret-1"}
-ROLES = {"Alex": "owner", "Sam": "owner", "Vic": "viewer"}
+
 NOT_REMOTE = "not available when attached to a remote agent"
 STEP_S = 0.02  # [s] between the scripted fetch's events
 
@@ -45,15 +46,6 @@ class FetchingEcho(EchoAgent):
         self.bus.publish(GraspResult(True, name, attempts=1, turn=self.turn))
         self.bus.publish(Motion("idle", turn=self.turn))
         return [f"Here's your {name}."]
-
-
-@pytest.fixture(scope="module")
-def auth_dir(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("auth")
-    store = UserStore(root)
-    for name, password in PASSWORDS.items():
-        store.add(name, ROLES[name], password)
-    return root
 
 
 def _serve(
@@ -97,14 +89,6 @@ def texts(app: ChatApp, kind: str | None = None) -> list[str]:
 async def say(pilot, text: str) -> None:
     pilot.app.query_one("#prompt", PromptInput).value = text
     await pilot.press("enter")
-
-
-async def until(pilot, condition, timeout: float = 5.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            raise AssertionError("timed out waiting")
-        await pilot.pause(0.02)
 
 
 async def shown(pilot, kind: str, fragment: str, timeout: float = 5.0) -> None:
