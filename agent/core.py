@@ -306,17 +306,11 @@ class Agent:
         space, the head's weights, whether that space has the instance vectors); cached until
         the memory's labels change."""
         from agent.head import load_head, project
-        from agent.learning import ensure_instance_vectors
-        from skills.encoders.instance import instance_space, shared_instance_encoder
+        from agent.learning import learning_table
+        from skills.encoders.instance import instance_space
 
-        inst_enc = shared_instance_encoder()
-        if inst_enc is not None:
-            ensure_instance_vectors(self.memory)  # a no-op query unless the memory is older
-        table = self.memory.node_table(  # only the few taught and view images: fast
-            kind=("taught", "view"),
-            encoder_id=self.encoder.encoder_id,
-            aligned=inst_enc.encoder_id if inst_enc else None,
-        )
+        # only the few taught and view images: fast
+        table = learning_table(self.memory, self.encoder.encoder_id, kind=("taught", "view"))
         mine = np.isin(table.sources, ("taught", "view")) & (table.labels >= 0)
         key = (tuple(table.ids[mine].tolist()), tuple(table.labels[mine].tolist()))
         if self._proto_cache is not None and self._proto_cache[0] == key:

@@ -124,14 +124,6 @@ def train(
     return net.eval()
 
 
-def retrieval(z: np.ndarray, names: np.ndarray) -> float:
-    """Leave-one-out nearest neighbour: how often a crop's closest other crop is the same
-    object (as `agent.head.retrieval_accuracy`)."""
-    s = z @ z.T
-    np.fill_diagonal(s, -9.0)
-    return float(np.mean(names[s.argmax(1)] == names))
-
-
 def train_instance(
     out: Path = WEIGHTS_PATH,
     scenes: int = 500,
@@ -142,6 +134,7 @@ def train_instance(
     """Collect, train, check on held-out tables, save. Returns the stats."""
     import torch
 
+    from agent.head import retrieval_accuracy
     from skills.encoders.instance import InstanceEncoder
 
     t0 = time.monotonic()
@@ -162,7 +155,9 @@ def train_instance(
     stats = {
         "crops": len(crops),
         "objects": len(np.unique(names)),
-        "heldout_retrieval": round(retrieval(enc.embed_crops(crops[va]), names[va]), 4),
+        "heldout_retrieval": round(
+            retrieval_accuracy(enc.embed_crops(crops[va]), names[va], None), 4
+        ),
         "collect_seconds": round(collect_s, 1),
         "train_seconds": round(train_s, 1),
         "encoder_id": enc.encoder_id,

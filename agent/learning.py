@@ -148,15 +148,17 @@ def ensure_instance_vectors(memory, progress: Progress | None = None) -> int:
     return len(todo)
 
 
-def learning_table(memory, encoder_id: str, progress: Progress | None = None):
+def learning_table(memory, encoder_id: str, progress: Progress | None = None, kind=None):
     """The memory's node table for propagation and the look-alike check: the nodes of
-    `encoder_id` with their instance vectors (added first where missing)."""
+    `encoder_id` (of images of `kind`, default all) with their instance vectors (added first
+    where missing; a quick query when none are)."""
     from skills.encoders.instance import shared_instance_encoder
 
     enc = shared_instance_encoder()
     if enc is not None:
         ensure_instance_vectors(memory, progress)
-    return memory.node_table(encoder_id=encoder_id, aligned=enc.encoder_id if enc else None)
+    aligned = enc.encoder_id if enc else None
+    return memory.node_table(kind=kind, encoder_id=encoder_id, aligned=aligned)
 
 
 # -- the Reminiscence ------------------------------------------------------------------------

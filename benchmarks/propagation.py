@@ -121,12 +121,12 @@ def retrieval_quality(home) -> dict[str, dict[str, float]]:
                 continue
             precision = np.cumsum(hit) / np.arange(1, len(hit) + 1)
             aps.append(float((precision * hit).sum() / hit.sum()))
-            best: dict[int, int] = {}
+            best: dict[int, int] = {}  # image -> index into s of its best node
             rows = np.flatnonzero(remi)
-            for r, sc in zip(rows, s, strict=True):
+            for k, r in enumerate(rows):
                 img = int(full.image_ids[r])
-                if img not in best or sc > s[best[img]]:
-                    best[img] = int(np.searchsorted(rows, r))
+                if img not in best or s[k] > s[best[img]]:
+                    best[img] = k
             top = sorted(best.values(), key=lambda k: -s[k])[:10]
             p10.append(float(np.mean(truth[rows[top]] == oid)))
         out[name] = {"map": round(float(np.mean(aps)), 4), "p_at_10": round(float(np.mean(p10)), 4)}
