@@ -29,9 +29,12 @@ NEW_OBJECT = ("book_10", "recipe book")  # taught during the benchmark (not taug
 TRAY_RADIUS = 0.09  # [m]
 
 
-def _moving_after(robot, t0: float, timeout: float = 30.0) -> float | None:
-    """Seconds from t0 until the robot's state stream says it is moving."""
-    seen = threading.Event()
+def moving_after(
+    robot, t0: float, timeout: float = 30.0, done: threading.Event | None = None
+) -> float | None:
+    """Seconds from t0 until the robot's state stream says it is moving; None when it did not
+    within `timeout`, or before `done` was set (by the caller, when the turn ended)."""
+    seen = done if done is not None else threading.Event()
     when: list[float] = []
 
     def on_state(sample) -> None:
@@ -98,7 +101,7 @@ def main(argv: Sequence[str]) -> int:
                 result: dict = {}
 
                 def watch(robot=svc.robot, out=result) -> None:
-                    out["latency"] = _moving_after(robot, out["t0"])
+                    out["latency"] = moving_after(robot, out["t0"])
 
                 result["t0"] = time.monotonic()
                 watcher = threading.Thread(target=watch)

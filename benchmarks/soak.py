@@ -8,9 +8,13 @@ One cycle, on the taught base memory (40 tables, 4 objects) and one agent servic
 3. "forget my recipe book", "yes" — forgotten, the grounder re-trained on what remains.
 
 Measured per cycle: resident memory (RSS, /proc/self/status), open file descriptors
-(/proc/self/fd), live threads (`threading.enumerate()`), the fetch turn's duration. Growth is
-the last measurement against the first (after a warm-up cycle, so the models' one-off loads
-are not counted); slowdown is the median of the last 20 fetch turns against the first 20.
+(/proc/self/fd), live threads (`threading.active_count()`), the fetch latency (utterance to
+the arm moving, on the robot's state stream, as in `pga bench agent`) and the fetch turn's
+duration. Growth is the last measurement against the first (after a warm-up cycle, so the
+models' one-off loads are not counted); slowdown is the median latency of the last 20 fetches
+that moved the arm against the first 20. The turn's duration depends on the outcome (a
+hand-over takes 5-30 s, a question back 0.5 s), so it is compared only over fetches that ended
+on the tray, as information.
 """
 
 from __future__ import annotations
@@ -25,10 +29,12 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from benchmarks.agent import moving_after
 from benchmarks.crash import base_memory
 
 INSTANCE, NAME = "book_10", "recipe book"
 WINDOW = 20  # fetches compared, first against last
+FETCH_TIMEOUT_S = 60.0
 
 
 def rss_bytes() -> int:
@@ -73,7 +79,7 @@ def soak(
                 robot.sim_place(INSTANCE, spot="show")
                 taught = " ".join(r.text for r in svc.say(f"this is my {NAME}"))
                 t1 = time.monotonic()
-                fetched = " ".join(r.text for r in svc.say(f"bring me my {NAME}"))
+                fetched, latency = _fetch(svc, f"bring me my {NAME}")
                 t2 = time.monotonic()
                 svc.say(f"forget my {NAME}")
                 forgot = " ".join(r.text for r in svc.say("yes"))
@@ -86,6 +92,7 @@ def soak(
                         "forget_ok": "forgotten" in forgot,
                         "teach_s": round(t1 - t0, 2),
                         "fetch_s": round(t2 - t1, 2),
+                        "moving_s": None if latency is None else round(latency, 3),
                         "cycle_s": round(time.monotonic() - t0, 2),
                         "rss": rss_bytes(),
                         "fds": open_fds(),
@@ -102,23 +109,58 @@ def soak(
     return {"metrics": soak_metrics(rows[1:]), "cycles": rows}
 
 
+def _first_last(values: list[float]) -> tuple[float, float] | None:
+    """Medians of the first and last `WINDOW` values (half of them each when fewer)."""
+    if not values:
+        return None
+    w = min(WINDOW, max(1, len(values) // 2))
+    return statistics.median(values[:w]), statistics.median(values[-w:])
+
+
+def _fetch(svc, utterance: str) -> tuple[str, float | None]:
+    """The fetch turn's replies, and seconds from the utterance to the arm moving (None when
+    it never moved: a fetch that asks back)."""
+    t0, turn_over, out = time.monotonic(), threading.Event(), {}
+    watcher = threading.Thread(
+        target=lambda: out.update(
+            latency=moving_after(svc.robot, t0, FETCH_TIMEOUT_S, done=turn_over)
+        )
+    )
+    watcher.start()
+    try:
+        replies = " ".join(r.text for r in svc.say(utterance))
+    finally:
+        turn_over.set()
+        watcher.join()
+    return replies, out.get("latency")
+
+
 def soak_metrics(rows: list[dict]) -> dict[str, float]:
     if not rows:
         return {}
     first, last = rows[0], rows[-1]
-    w = min(WINDOW, max(1, len(rows) // 2))
-    f_first = statistics.median(r["fetch_s"] for r in rows[:w])
-    f_last = statistics.median(r["fetch_s"] for r in rows[-w:])
-    return {
+    out: dict[str, float] = {}
+    moving = _first_last([r["moving_s"] for r in rows if r.get("moving_s") is not None])
+    if moving:
+        out |= {
+            "soak_fetch_first_s": round(moving[0], 3),
+            "soak_fetch_last_s": round(moving[1], 3),
+            "soak_fetch_slowdown": round(moving[1] / moving[0] - 1.0, 4),
+        }
+    turns = _first_last([r["fetch_s"] for r in rows if r["fetch_ok"]])
+    if turns:
+        out |= {
+            "soak_fetch_turn_first_s": round(turns[0], 2),
+            "soak_fetch_turn_last_s": round(turns[1], 2),
+            "soak_fetch_turn_slowdown": round(turns[1] / turns[0] - 1.0, 4),
+        }
+    return out | {
         "soak_cycles": len(rows),
         "soak_rss_first_mb": round(first["rss"] / 2**20, 1),
         "soak_rss_last_mb": round(last["rss"] / 2**20, 1),
         "soak_rss_growth": round(last["rss"] / first["rss"] - 1.0, 4),
         "soak_fd_growth": last["fds"] - first["fds"],
         "soak_thread_growth": last["threads"] - first["threads"],
-        "soak_fetch_first_s": round(f_first, 2),
-        "soak_fetch_last_s": round(f_last, 2),
-        "soak_fetch_slowdown": round(f_last / f_first - 1.0, 4),
         "soak_teach_ok": round(statistics.mean(r["teach_ok"] for r in rows), 3),
         "soak_fetch_ok": round(statistics.mean(r["fetch_ok"] for r in rows), 3),
         "soak_forget_ok": round(statistics.mean(r["forget_ok"] for r in rows), 3),

@@ -103,3 +103,23 @@ def test_soak_cycles_leak_nothing() -> None:
     assert m["soak_teach_ok"] == 1.0 and m["soak_forget_ok"] == 1.0, result["cycles"]
     assert m["soak_fd_growth"] <= 0 and m["soak_thread_growth"] <= 0, result["cycles"]
     assert m["soak_rss_growth"] <= 0.10, result["cycles"]
+    assert "soak_fetch_slowdown" in m, result["cycles"]  # some fetch moved the arm, timed
+
+
+def test_soak_slowdown_compares_like_with_like() -> None:
+    from benchmarks.soak import soak_metrics
+
+    def row(k: int, moving: float | None, ok: bool, fetch_s: float) -> dict:
+        return {"cycle": k, "teach_ok": True, "fetch_ok": ok, "forget_ok": True,
+                "fetch_s": fetch_s, "moving_s": moving, "cycle_s": 10.0,
+                "rss": 100, "fds": 10, "threads": 4}  # fmt: skip
+
+    # fetches that ask back (never move, 0.5 s) are more frequent at the end: neither figure
+    # may count them as faster or slower fetches
+    rows = [row(k, 0.8, True, 12.0) for k in range(4)] + [row(4, None, False, 0.5)]
+    rows += [row(5 + k, None, False, 0.5) for k in range(3)] + [row(8, 1.0, True, 12.0)]
+    m = soak_metrics(rows)
+    assert m["soak_fetch_first_s"] == 0.8 and m["soak_fetch_last_s"] == 0.9
+    assert m["soak_fetch_slowdown"] == pytest.approx(0.125)
+    assert m["soak_fetch_turn_slowdown"] == 0.0
+    assert m["soak_fetch_ok"] == round(5 / 9, 3)
