@@ -101,8 +101,10 @@ def soak(
                     }
                 )
                 r = rows[-1]
+                moved = "-" if latency is None else f"{latency:.2f} s"
                 echo(f"  cycle {k:>3}: teach {r['teach_s']:5.1f} s, fetch {r['fetch_s']:5.1f} s"
-                     f" ({'ok' if r['fetch_ok'] else 'missed'}), rss {r['rss'] / 2**20:6.0f} MB,"
+                     f" ({'ok' if r['fetch_ok'] else 'missed'}, moving after {moved}),"
+                     f" rss {r['rss'] / 2**20:6.0f} MB,"
                      f" fds {r['fds']}, threads {r['threads']}")  # fmt: skip
     finally:
         shutil.rmtree(work, ignore_errors=True)
