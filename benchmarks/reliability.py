@@ -266,6 +266,8 @@ agent's `agent/say`, `agent/memory` keys and the sim node's keys: every one answ
 **db** — a corrupt and a newer-version database are refused with a clear error, byte for byte
 untouched, and `pga memory check` exits non-zero.
 **soak** — teach (1 view, 1 fine-tuning epoch of at most 1 s) / fetch / forget cycles on the
-40-table base memory with `--fast`; growth and slowdown are last against first (after one
-warm-up cycle).
+40-table base memory with `--fast`; growth is the last cycle against the first (after one
+warm-up cycle); fetch latency = utterance to the arm moving (as in `pga bench agent`), slowdown
+= median of the last 20 fetches that moved the arm against the first 20; the fetch turn's
+duration (`soak_fetch_turn_*`) only over fetches that ended on the tray.
 """
