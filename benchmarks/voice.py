@@ -235,8 +235,9 @@ def main(argv: Sequence[str]) -> int:
         f"endpointer, clean and with white noise at {SNR_DB:g} dB SNR. Right = transcript "
         "trusted and the intent parser gives the same intent, question, object and owner as for "
         "the spoken text; *asked again* = transcript not trusted (the agent asks again); *wrong "
-        "action* = trusted but wrong. Latency: last chunk fed -> final hypothesis, on a "
-        "machine shared with other jobs. Out-of-grammar: share of "
+        "action* = trusted but wrong. Latency: last chunk fed (the end of the endpointer's "
+        "450 ms quiet tail) -> final hypothesis; the utterance is decoded whole then. "
+        "Out-of-grammar: share of "
         f"{len(oog)} off-topic utterances not acted on. Synthetic speech is far easier than "
         "real voices: these numbers are an upper bound for a person at a microphone."
     )

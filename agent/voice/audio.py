@@ -24,6 +24,37 @@ class AudioError(PgaError):
     """A WAV file that cannot be read, or espeak-ng missing."""
 
 
+def snr_db(audio: np.ndarray, frame: int = 400) -> float:
+    """Signal-to-noise ratio [dB] of an utterance with its quiet pre-roll and tail: the mean
+    power of the loudest half of its 25 ms frames over that of the quietest fifth."""
+    x = np.asarray(audio, dtype=np.float64).reshape(-1)
+    n = len(x) // frame
+    if n < 5:
+        return float("inf")
+    power = np.sort(np.mean(x[: n * frame].reshape(n, frame) ** 2, axis=1))
+    noise = max(float(np.mean(power[: max(1, n // 5)])), 1e-3)
+    speech = float(np.mean(power[n // 2 :]))
+    return 10.0 * np.log10(max(speech - noise, 1e-3) / noise)
+
+
+def suppress_noise(audio: np.ndarray, over: float = 1.5, floor: float = 0.2) -> np.ndarray:
+    """Spectral subtraction of steady noise: the noise spectrum is the mean of the quietest
+    fifth of the frames (the pre-roll and tail), subtracted `over` times from each frame's
+    power spectrum, never below `floor` of it (so the speech keeps its shape)."""
+    from scipy.signal import istft, stft
+
+    x = np.asarray(audio, dtype=np.float64).reshape(-1)
+    if len(x) < 2000:
+        return np.asarray(audio, dtype=np.int16)
+    _, _, z = stft(x, fs=SAMPLE_RATE, nperseg=400, noverlap=240)
+    power = np.abs(z) ** 2
+    energy = power.sum(axis=0)
+    noise = power[:, energy <= np.percentile(energy, 20)].mean(axis=1, keepdims=True)
+    gain = np.maximum(1.0 - over * noise / np.maximum(power, 1e-12), floor)
+    _, y = istft(np.sqrt(gain) * z, fs=SAMPLE_RATE, nperseg=400, noverlap=240)
+    return np.clip(np.round(y[: len(x)]), -32768, 32767).astype(np.int16)
+
+
 def resample(audio: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.ndarray:
     """int16 mono at `rate` -> int16 mono at `target` (polyphase filter, no aliasing)."""
     if rate == target:

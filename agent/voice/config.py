@@ -9,12 +9,29 @@ from dataclasses import dataclass
 class RecognizerConfig:
     # A hypothesis is trusted when the grammar accepts it and its confidence reaches this.
     min_confidence: float = 0.5
-    # Confidence is a logistic of the mean acoustic log score per speech frame (pocketsphinx
-    # scores are relative to the best senone of each frame, so 0 is a perfect fit). Centre and
-    # slope calibrated on `pga bench voice`: commands heard right score -2.5 ... -5.5, speech
-    # outside the grammar forced onto a command -5 ... -7.
-    score_centre: float = -5.6
+    # Confidence is a logistic of the mean acoustic log score per speech frame of the
+    # hypothesis force-aligned to the utterance (pocketsphinx scores are relative to the best
+    # senone of each frame, so 0 is a perfect fit). Centres calibrated on 120 utterances of
+    # `benchmarks.voice.make_cases(..., seed=7)` and 24 off-topic phrases that are not the
+    # benchmark's (which uses seed 0), clean and at 10 dB SNR: the lowest centre at which at
+    # most 5 % of the off-topic phrases are acted on, for utterances decoded as they are and
+    # for denoised ones (subtraction brings every frame closer to the model, right or wrong).
+    score_centre: float = -3.0
+    denoised_score_centre: float = -2.25
     score_slope: float = 3.0
+    # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
+    # utterance itself ("batch"), not a running estimate carried over from earlier speech, and
+    # the FSG search's Viterbi path without the lattice rescoring ("bestpath"), which on these
+    # voices dropped or swapped words (docs/voice.md, "Decoding", has the measurements).
+    cmn: str = "batch"
+    bestpath: bool = False
+    # Steady noise (a fan, the benchmark's white noise at 10 dB SNR) is subtracted from an
+    # utterance whose SNR is below this [dB] (None: never); over-subtraction and gain floor of
+    # agent.voice.audio.suppress_noise, chosen on held-out utterances (seed 7): at 10 dB SNR
+    # heard right 62 % -> 88 %; on clean speech subtraction cost 8 points, hence the gate.
+    denoise_below_db: float | None = 20.0
+    denoise_over: float = 1.5
+    denoise_floor: float = 0.2
     slot_weight: float = 0.5  # grammar prior, see grammar.build_grammar
     fallback_lm: bool = True  # decode rejected speech with the general LM, to show what was heard
     dither: bool = True  # espeak and digital silence have exact zeros; dither keeps log(0) out
@@ -27,6 +44,8 @@ class RecognizerConfig:
             raise ValueError(f"min_confidence must be in [0, 1], not {self.min_confidence}")
         if self.score_slope <= 0:
             raise ValueError("score_slope must be positive")
+        if self.cmn not in ("batch", "live", "none"):
+            raise ValueError(f"cmn must be batch, live or none, not {self.cmn!r}")
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,8 @@
 """Streams of audio -> transcripts: a raw PCM stream (tests, files, sockets) or the microphone.
 
-`listen(chunks, recognizer)` runs the endpointer over the chunks and decodes each utterance as
-it arrives, so the hypothesis is ready moments after the speech ends (the `decode_s` of each
-transcript: from the last chunk fed to the final hypothesis).
+`listen(chunks, recognizer)` runs the endpointer over the chunks and decodes each utterance
+when it ends, whole (the `decode_s` of each transcript: from the last chunk fed to the final
+hypothesis).
 """
 
 from __future__ import annotations

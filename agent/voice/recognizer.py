@@ -4,8 +4,12 @@ One `Recognizer` holds a pocketsphinx `Decoder` (the bundled en-us acoustic mode
 dictionary, nothing downloaded) searching the JSGF grammar of `agent.voice.grammar`. Words the
 dictionary lacks get pronunciations from `agent.voice.pronounce` when the vocabulary is set.
 
-A hypothesis is trusted only when the grammar accepts the whole of it (the FSG search returns a
-partial path when it reaches no final state) and its acoustic confidence is high enough;
+An utterance's audio is collected as it arrives and decoded whole when it ends (with the
+cepstral mean of the utterance itself: `RecognizerConfig.cmn`); a running mean carried over
+from earlier speech made the result depend on what had been said before, and on the length of
+the leading silence. A hypothesis is trusted only when the grammar accepts the whole of it (the
+FSG search returns a partial path when it reaches no final state) and its acoustic confidence
+— the mean score per frame of the hypothesis force-aligned to the audio — is high enough;
 anything else is decoded once more with the general language model, so the person sees what
 was heard, and marked not `ok`: the agent asks again rather than guessing.
 """
@@ -21,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.voice.audio import SAMPLE_RATE, resample
+from agent.voice.audio import SAMPLE_RATE, resample, snr_db, suppress_noise
 from agent.voice.config import RecognizerConfig
 from agent.voice.grammar import Grammar, NamedObject, Vocabulary, build_grammar
 from agent.voice.names import TEACHABLE_NAMES
@@ -50,39 +54,46 @@ class Transcript:
 
 
 class Utterance:
-    """One utterance being decoded as its audio arrives: `feed(...)` then `finish()`.
+    """One utterance: `feed(...)` its audio as it arrives, then `finish()`.
 
     Holds the recogniser for itself until finished (or cancelled): use it as a context
-    manager, or call `finish` / `cancel` in a `finally`.
+    manager, or call `finish` / `cancel` in a `finally`. With `cmn="batch"` (the default) the
+    audio is decoded whole in `finish`; with `cmn="live"`, as it arrives.
     """
 
     def __init__(self, recognizer: Recognizer) -> None:
         self._rec = recognizer
         self._chunks: list[np.ndarray] = []
         self._open = True
+        self._live = recognizer.config.cmn == "live"
         recognizer._lock.acquire()
-        try:
-            recognizer._decoder.start_utt()
-        except Exception:
-            recognizer._lock.release()
-            raise
+        if self._live:
+            try:
+                recognizer._decoder.start_utt()
+            except Exception:
+                recognizer._lock.release()
+                raise
 
-    def feed(self, audio: np.ndarray, whole: bool = False) -> None:
-        """int16 mono samples at SAMPLE_RATE. `whole`: this is all of the utterance at once
-        (cepstral mean normalisation then uses all of it, not a running estimate)."""
+    def feed(self, audio: np.ndarray) -> None:
+        """int16 mono samples at SAMPLE_RATE."""
         if not self._open:
             raise RuntimeError("this utterance is finished")
         pcm = np.ascontiguousarray(audio, dtype=np.int16)
         self._chunks.append(pcm)
-        self._rec._decoder.process_raw(pcm.tobytes(), False, whole)
+        if self._live:
+            self._rec._decoder.process_raw(pcm.tobytes(), False, False)
 
     def finish(self) -> Transcript:
         if not self._open:
             raise RuntimeError("this utterance is finished")
         t0 = time.perf_counter()
+        rec = self._rec
         try:
-            self._rec._decoder.end_utt()
-            result = self._rec._result(self._chunks)
+            if self._live:
+                rec._decoder.end_utt()
+                result = rec._result(self._chunks)
+            else:
+                result = rec._decode(self._chunks)
         finally:
             self._close()
         return _with_time(result, time.perf_counter() - t0)
@@ -90,7 +101,8 @@ class Utterance:
     def cancel(self) -> None:
         if self._open:
             try:
-                self._rec._decoder.end_utt()
+                if self._live:
+                    self._rec._decoder.end_utt()
             finally:
                 self._close()
 
@@ -103,6 +115,15 @@ class Utterance:
 
     def __exit__(self, *exc: object) -> None:
         self.cancel()
+
+
+def speech_span(pcm: np.ndarray) -> np.ndarray:
+    """The utterances the endpointer finds in `pcm`, joined (with their pre-roll and tail);
+    all of `pcm` when it finds none (no quiet to learn the noise floor from)."""
+    from agent.voice.endpoint import segments
+
+    found = list(segments(pcm[i : i + 480] for i in range(0, len(pcm), 480)))
+    return np.concatenate(found) if found else pcm
 
 
 def _with_time(t: Transcript, seconds: float) -> Transcript:
@@ -127,7 +148,19 @@ class Recognizer:
             samprate=SAMPLE_RATE,
             lm=None,
             dither=self.config.dither,
+            cmn=self.config.cmn,
+            bestpath=self.config.bestpath,
+            loglevel="FATAL",  # "final result does not match the grammar": handled below
             **dict(self.config.decoder_options),
+        )
+        # Forced alignment for the confidence: its own decoder, with the lattice pass (the
+        # segment scores need it) and the same normalisation.
+        self._aligner = Decoder(
+            samprate=SAMPLE_RATE,
+            lm=None,
+            dither=self.config.dither,
+            cmn=self.config.cmn,
+            loglevel="FATAL",
         )
         self._lm: object | None = None  # the general-LM decoder, made on first need
         self._lock = threading.RLock()
@@ -150,6 +183,7 @@ class Recognizer:
             new = pronounce(sorted(grammar.words), dec.lookup_word)
             for word, phones in new.items():
                 dec.add_word(word, phones, False)
+                self._aligner.add_word(word, phones, False)
             self._added.update(new)
             if new:
                 log.info("pronunciations added: %s", ", ".join(f"{w}={p}" for w, p in new.items()))
@@ -163,6 +197,15 @@ class Recognizer:
             self.vocabulary, self.grammar = vocabulary, grammar
         return True
 
+    def denoised(self, pcm: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The utterance with steady noise suppressed when its SNR is below
+        `config.denoise_below_db` (clean speech is left alone: subtraction would dent it),
+        and whether it was."""
+        cfg = self.config
+        if cfg.denoise_below_db is None or snr_db(pcm) >= cfg.denoise_below_db:
+            return pcm, False
+        return suppress_noise(pcm, cfg.denoise_over, cfg.denoise_floor), True
+
     @property
     def added_words(self) -> dict[str, str]:
         """Words the dictionary lacked, with the phones they were given."""
@@ -173,39 +216,67 @@ class Recognizer:
         return Utterance(self)
 
     def transcribe(self, audio: np.ndarray, sample_rate: int = SAMPLE_RATE) -> Transcript:
-        """A whole utterance (int16 mono; resampled to 16 kHz if need be)."""
-        pcm = resample(np.asarray(audio).reshape(-1), sample_rate)
+        """A whole utterance (int16 mono; resampled to 16 kHz if need be). The speech is cut
+        out by the endpointer first, as from a stream: long silences around it would weigh
+        on the utterance's cepstral mean."""
+        pcm = speech_span(resample(np.asarray(audio).reshape(-1), sample_rate))
         utt = self.utterance()
         try:
-            utt.feed(pcm, whole=True)
+            utt.feed(pcm)
         except BaseException:
             utt.cancel()
             raise
         return utt.finish()
 
-    def _result(self, chunks: list[np.ndarray]) -> Transcript:
+    def _decode(self, chunks: list[np.ndarray]) -> Transcript:
+        """Decode a whole utterance (batch mode; the caller holds the recogniser)."""
+        if not chunks:
+            return Transcript("", 0.0, False, self.config.min_confidence)
+        pcm, denoised = self.denoised(np.concatenate(chunks))
+        dec = self._decoder
+        dec.start_utt()
+        dec.process_raw(pcm.tobytes(), False, True)
+        dec.end_utt()
+        return self._result([pcm], denoised)
+
+    def _result(self, chunks: list[np.ndarray], denoised: bool = False) -> Transcript:
         """After end_utt: the grammar's hypothesis, scored and checked (lock held)."""
         cfg, dec = self.config, self._decoder
         hyp = dec.hyp()
         text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
-        confidence = 0.0
-        if text:
-            frames = 0
-            total = 0.0
-            for seg in dec.seg():
+        assert self.grammar is not None
+        if text and self.grammar.accepts(text):
+            score = self._aligned_score(chunks, text)
+            centre = cfg.denoised_score_centre if denoised else cfg.score_centre
+            confidence = (
+                0.0
+                if score is None
+                else 1.0 / (1.0 + math.exp(-cfg.score_slope * (score - centre)))
+            )
+            return Transcript(text, confidence, True, cfg.min_confidence)
+        guess = self._general_lm(chunks) if cfg.fallback_lm else text
+        return Transcript(guess, 0.0, False, cfg.min_confidence)
+
+    def _aligned_score(self, chunks: list[np.ndarray], text: str) -> float | None:
+        """Mean acoustic log score per speech frame of `text` force-aligned to the audio
+        (None when it cannot be aligned). The FSG search's own segment scores are not used:
+        without the lattice pass (`bestpath`) it gives none."""
+        al = self._aligner
+        try:
+            al.set_align_text(text)
+            al.start_utt()
+            al.process_raw(np.concatenate(chunks).tobytes(), False, True)
+            al.end_utt()
+            frames, total = 0, 0.0
+            for seg in al.seg() or ():
                 if seg.word.startswith(_NON_WORDS):
                     continue
                 frames += seg.end_frame - seg.start_frame + 1
                 total += math.log(seg.ascore) if seg.ascore > 0 else _LOG_FLOOR
-            if frames:
-                score = total / frames
-                confidence = 1.0 / (1.0 + math.exp(-cfg.score_slope * (score - cfg.score_centre)))
-        assert self.grammar is not None
-        if text and self.grammar.accepts(text):
-            return Transcript(text, confidence, True, cfg.min_confidence)
-        guess = self._general_lm(chunks) if cfg.fallback_lm else text
-        low = min(confidence, cfg.min_confidence / 2)
-        return Transcript(guess, low, False, cfg.min_confidence)
+        except RuntimeError as exc:  # a word the aligner does not know, no path found
+            log.debug("could not align %r: %s", text, exc)
+            return None
+        return total / frames if frames else None
 
     def _general_lm(self, chunks: list[np.ndarray]) -> str:
         """What the general language model hears (a guess to show, never acted on)."""
@@ -214,7 +285,7 @@ class Recognizer:
         from pocketsphinx import Decoder
 
         if self._lm is None:
-            self._lm = Decoder(samprate=SAMPLE_RATE, dither=self.config.dither)
+            self._lm = Decoder(samprate=SAMPLE_RATE, dither=self.config.dither, loglevel="FATAL")
         lm = self._lm
         lm.start_utt()  # type: ignore[attr-defined]
         lm.process_raw(np.concatenate(chunks).tobytes(), False, True)  # type: ignore[attr-defined]

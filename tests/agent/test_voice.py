@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from agent.intents import KnownObject, parse
-from agent.voice.audio import SAMPLE_RATE, add_noise, pad, to_wav_bytes
+from agent.voice.audio import SAMPLE_RATE, add_noise, pad, snr_db, suppress_noise, to_wav_bytes
 from agent.voice.config import EndpointConfig
 from agent.voice.endpoint import segments
 from agent.voice.grammar import COMMAND_FORMS, Vocabulary, build_grammar
@@ -160,6 +160,66 @@ def test_spoken_commands_give_the_right_intent_and_object(recognizer) -> None:
             else:
                 wrong += 1
     assert wrong <= 1, "a trusted transcript led to the wrong intent or object"
+    assert right >= len(CASES) // 2
+
+
+@needs_espeak
+def test_what_was_said_before_and_the_silence_around_do_not_change_what_is_heard(
+    recognizer,
+) -> None:
+    """Each utterance is normalised by its own cepstral mean: a running mean carried over from
+    another voice, or a long silence before and after, used to change the words heard."""
+    from agent.voice import synthesize
+
+    rng = np.random.default_rng(4)
+    command = synthesize("bring me my wallet", "en-us", 150)
+    first = recognizer.transcribe(pad(command, 0.3, 0.45, level=2.0, rng=rng))
+    assert first.text == "bring me my wallet"
+    for other, voice in (("help", "en+m3"), ("where is sam's phone", "en+f2")):
+        recognizer.transcribe(pad(synthesize(other, voice, 180), 0.3, 0.45, level=2.0, rng=rng))
+        again = recognizer.transcribe(pad(command, 0.3, 0.45, level=2.0, rng=rng))
+        assert again.text == first.text
+        assert abs(again.confidence - first.confidence) < 0.1  # only the dither differs
+    padded = recognizer.transcribe(pad(command, 1.5, 2.5, level=2.0, rng=rng))
+    assert padded.text == first.text
+    assert abs(padded.confidence - first.confidence) < 0.1
+
+
+def _padded_burst() -> np.ndarray:
+    """A 1.2 s 'utterance' between 0.3 s and 0.45 s of quiet, as the endpointer cuts them."""
+    return pad(_tone_burst(1.2, np.random.default_rng(7)), 0.3, 0.45)
+
+
+def test_snr_is_measured_against_the_quiet_around_the_speech() -> None:
+    rng = np.random.default_rng(0)
+    burst = _padded_burst()
+    for snr in (10.0, 20.0, 30.0):
+        assert abs(snr_db(add_noise(burst, snr, rng)) - snr) < 3.0
+    assert snr_db(burst) > 60.0
+
+
+def test_noise_suppression_lowers_steady_noise_and_keeps_the_speech() -> None:
+    rng = np.random.default_rng(1)
+    burst = _padded_burst()
+    noisy = add_noise(burst, 10.0, rng)
+    clean = suppress_noise(noisy)
+    assert clean.dtype == np.int16 and clean.shape == noisy.shape
+    assert snr_db(clean) > snr_db(noisy) + 4.0  # the gain floor (0.2) caps it near 7 dB
+    speech = slice(int(0.4 * SAMPLE_RATE), int(1.4 * SAMPLE_RATE))
+    kept = np.corrcoef(clean[speech].astype(float), burst[speech].astype(float))[0, 1]
+    assert kept > 0.9
+
+
+@needs_espeak
+def test_a_command_in_steady_noise_is_heard(recognizer) -> None:
+    from agent.voice import synthesize
+
+    rng = np.random.default_rng(3)
+    right = 0
+    for text, voice, speed in CASES:
+        audio = pad(synthesize(text, voice, speed), 0.3, 0.45, level=2.0, rng=rng)
+        t = recognizer.transcribe(add_noise(audio, 10.0, rng))
+        right += t.ok and intent_of(t.text) == intent_of(text)
     assert right >= len(CASES) // 2
 
 
