@@ -322,6 +322,23 @@ def same_grasp(a: GraspPlan, b: GraspPlan) -> bool:
     return min(d, math.pi - d) < SAME_YAW
 
 
+def follow_object(
+    plans: list[GraspPlan], old: ObjectGeometry, new: ObjectGeometry
+) -> list[GraspPlan]:
+    """Grasps planned on `old`, moved with the object to where `new` sees it.
+
+    A failed try often pushes the object a little (a finger blocked on a neighbour); the
+    grasp that failed is still the same grasp relative to the object, and the same neighbour
+    is still in its way. Where the object turned (more than `SAME_YAW`, as an axis), they say
+    nothing about it any more: none is kept.
+    """
+    turn = abs(_wrap(new.yaw - old.yaw)) % math.pi
+    if min(turn, math.pi - turn) > SAME_YAW:
+        return []
+    d = np.array([new.center[0] - old.center[0], new.center[1] - old.center[1], 0.0])
+    return [replace(p, position=p.position + d) for p in plans]
+
+
 def _near(points: np.ndarray, xy: np.ndarray, radius: float) -> np.ndarray:
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     return pts[np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1]) < radius]
@@ -588,8 +605,7 @@ class Grasper:
             return geom, obstacles
         shift = float(np.hypot(new.center[0] - geom.center[0], new.center[1] - geom.center[1]))
         log.info("looked again: the object is %.1f cm from where it was", shift * 100)
-        if shift > SAME_PLACE:
-            failed.clear()
+        failed[:] = follow_object(failed, geom, new)
         return new, obstacle_points(frame, new_points, self.table_z)
 
     def _try(

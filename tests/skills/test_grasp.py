@@ -16,6 +16,7 @@ from skills.grasp import (
     GraspError,
     ObjectGeometry,
     finger_collisions,
+    follow_object,
     grasp_candidates,
     lane_extent,
     q_for_gap,
@@ -148,6 +149,17 @@ def test_a_retry_is_a_different_grasp() -> None:
     moved = np.hypot(*(others[0].position[:2] - first.position[:2]))
     turned = abs(math.atan2(others[0].rotation[1, 0], others[0].rotation[0, 0]) - first_yaw(first))
     assert moved > 0.012 or min(turned % math.pi, math.pi - turned % math.pi) > 0.17
+
+
+def test_failed_grasps_follow_the_object_when_a_try_pushed_it() -> None:
+    g = ObjectGeometry.from_points(_box_points((0.3, 0.0), (0.16, 0.06, 0.045), yaw=0.3))
+    pushed = ObjectGeometry.from_points(_box_points((0.33, 0.01), (0.16, 0.06, 0.045), yaw=0.33))
+    failed = grasp_candidates(g)[0]
+    (moved,) = follow_object([failed], g, pushed)
+    assert not same_grasp(moved, failed)  # 3 cm on: the old place is not the grasp now ...
+    assert same_grasp(moved, grasp_candidates(pushed)[0])  # ... the same one on the object is
+    turned = ObjectGeometry.from_points(_box_points((0.33, 0.01), (0.16, 0.06, 0.045), yaw=1.1))
+    assert follow_object([failed], g, turned) == []  # turned: the old grasps say nothing
 
 
 def first_yaw(plan) -> float:
