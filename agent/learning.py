@@ -308,6 +308,7 @@ def teach(
         on_view=store_view,
         should_stop=should_stop,
         progress=lambda f, m: say(0.05 + 0.9 * f, m),
+        scene=obs.frame,
     )
     memory.advance_teach(session.id, "captured")
     return TeachResult(obj.id, session.id, len(view_nodes), nodes[idx], view_nodes)

@@ -86,7 +86,11 @@ def _capture(args: argparse.Namespace) -> int:
             return 2
         prop = min(near, key=lambda p: math.dist(p.centroid[:2], show))
         result = rotate_and_capture(
-            Grasper(robot), prop.points, args.views, progress=lambda f, m: print(f"{f:4.0%} {m}")
+            Grasper(robot),
+            prop.points,
+            args.views,
+            progress=lambda f, m: print(f"{f:4.0%} {m}"),
+            scene=frame,
         )
     out.mkdir(parents=True, exist_ok=True)
     for i, view in enumerate(result.views):

@@ -80,7 +80,9 @@ def main(argv: Sequence[str]) -> int:
 
                 t_wall, t_sim = time.perf_counter(), robot.state().time
                 try:
-                    res = rotate_and_capture(grasper, prop.points, args.views, on_view=score)
+                    res = rotate_and_capture(
+                        grasper, prop.points, args.views, on_view=score, scene=frame
+                    )
                 except (GraspError, RobotError) as exc:
                     record |= {"ok": False, "reason": getattr(exc, "reason", "robot"),
                                "message": str(exc)}  # fmt: skip

@@ -129,15 +129,17 @@ def rotate_and_capture(
     progress: ProgressFn | None = None,
     should_stop: Callable[[], bool] | None = None,
     on_view: Callable[[View], None] | None = None,
+    scene: P.RGBDFrame | None = None,
 ) -> CaptureResult:
     """Pick the object with world points `points`, show it to the camera in `n_views` poses,
     put it back. `progress(fraction, message)` is called as it goes, `on_view` with each view
-    as it is captured, and `should_stop()` is checked between views."""
+    as it is captured, and `should_stop()` is checked between views. `scene`: the frame the
+    points came from, so the pick knows the neighbours (`Grasper.pick`)."""
     robot = grasper.robot
     say = progress or (lambda _f, _m: None)
     stop = should_stop or (lambda: False)
     say(0.0, "picking it up")
-    pick = grasper.pick(points)
+    pick = grasper.pick(points, scene=scene)
     grasp_rot = pick.plan.rotation
     obj = ObjectBox(pick.geometry, pick.plan.position, grasp_rot, grasper.table_z)
     # Hold it up in the middle of the camera's view, its bottom well above the table.

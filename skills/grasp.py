@@ -65,6 +65,8 @@ PATH_MARGIN = 0.005  # [m] the fingers' path is widened by this (depth noise, hi
 LANE_MARGIN = 0.005  # [m] the object's points this far beside the pads count for the width
 MIN_LANE_POINTS = 15  # fewer of the object's points in the pads' lane: nothing to hold there
 LANE_GAP = 0.006  # [m] a gap this wide between the object's points in the lane ends it
+HIDDEN_STEP = 0.003  # [m] the lane is followed this finely into what the camera cannot see
+HIDDEN_TOLERANCE = 0.01  # [m] a depth this much nearer than a point means it is covered
 SHIFT_STEP = 0.02  # [m] grasps shifted along the object by multiples of this ...
 MAX_SHIFT = 0.06  # [m] ... up to this ...
 MAX_SHIFT_FRACTION = 0.3  # ... and this fraction of its length (the centre of mass)
@@ -187,9 +189,14 @@ def _top_grasp(
     tcp_z: float,
     margin: float,
     table_z: float,
+    unseen: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> GraspPlan | None:
     """A top grasp closing along `yaw` about `center`, sized by the object's points in the
-    pads' lane; None where the lane holds too little of the object or it is too wide."""
+    pads' lane; None where the lane holds too little of the object or it is too wide.
+
+    `unseen` (world points -> which of them the camera cannot see, and no neighbour stands
+    at): where the lane runs on into such space — a taller neighbour in front hides part of
+    the object — the object may go on there, and the grasp is sized as if it did."""
     close = np.array([math.cos(yaw), math.sin(yaw)])
     lane = np.array([-close[1], close[0]])
     pts = geom.points
@@ -204,6 +211,9 @@ def _top_grasp(
         if sel.sum() < MIN_LANE_POINTS:
             return None
         lo, hi = lane_extent(a[sel])
+        if unseen is not None:
+            z = table_z + max(geom.height - 0.004, 0.004)  # just under the object's top
+            lo, hi = _into_hidden(center, close, lo, hi, z, unseen)
         width, offset = hi - lo, (hi + lo) / 2
     if not MIN_GRIP_WIDTH <= width <= MAX_GRIP_WIDTH:
         return None
@@ -235,12 +245,68 @@ def lane_extent(along: np.ndarray) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
+def _into_hidden(
+    center: np.ndarray,
+    close: np.ndarray,
+    lo: float,
+    hi: float,
+    z: float,
+    unseen: Callable[[np.ndarray], np.ndarray],
+) -> tuple[float, float]:
+    """The lane's ends [lo, hi] moved on, each for as long as what lies beyond is unseen."""
+    steps = np.arange(1, int(MAX_GRIP_WIDTH / HIDDEN_STEP) + 1) * HIDDEN_STEP
+    ends = []
+    for edge, side in ((lo, -1.0), (hi, 1.0)):
+        along = edge + side * steps
+        pts = np.column_stack([center + np.outer(along, close), np.full(len(along), z)])
+        hid = unseen(pts)
+        n = len(hid) if hid.all() else int(np.argmin(hid))  # leading unseen steps
+        ends.append(edge + side * n * HIDDEN_STEP)
+    return ends[0], ends[1]
+
+
+def unseen_by(
+    frame: P.RGBDFrame, obstacles: np.ndarray | None = None
+) -> Callable[[np.ndarray], np.ndarray]:
+    """World points -> which of them `frame`'s camera cannot see (something nearer covers
+    them, or no reading) and no neighbour in `obstacles` stands at (within 6 mm, seen from
+    above: a neighbour's own points are in the way, not the object)."""
+    from scipy.spatial import cKDTree
+
+    rot, t = frame.T_world_camera[:3, :3], frame.T_world_camera[:3, 3]
+    k = frame.intrinsics
+    obst = np.zeros((0, 3)) if obstacles is None else np.asarray(obstacles, dtype=float)
+    tree = cKDTree(obst[:, :2]) if len(obst) else None
+
+    def unseen(points: np.ndarray) -> np.ndarray:
+        cam = (np.asarray(points, dtype=float) - t) @ rot
+        z = cam[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.round(cam[:, 0] * k.fx / z + k.cx)
+            v = np.round(cam[:, 1] * k.fy / z + k.cy)
+        inside = (z > 0) & (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
+        out = np.zeros(len(points), dtype=bool)  # outside the image: not evidence
+        d = frame.depth[v[inside].astype(int), u[inside].astype(int)]
+        out[inside] = (d <= 0) | (d < z[inside] - HIDDEN_TOLERANCE)
+        if tree is not None and out.any():
+            idx = np.flatnonzero(out)
+            dist, _ = tree.query(np.asarray(points, dtype=float)[idx, :2])
+            out[idx[dist < 0.006]] = False
+        return out
+
+    return unseen
+
+
 def grasp_candidates(
-    geom: ObjectGeometry, table_z: float = 0.0, obstacles: np.ndarray | None = None
+    geom: ObjectGeometry,
+    table_z: float = 0.0,
+    obstacles: np.ndarray | None = None,
+    unseen: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> list[GraspPlan]:
     """Grasps in the order to try them: clear of the neighbours' points (`obstacles`, world
     frame) first, then top-down across the narrow side at the centre, then shifted along the
-    object, turned, snug, across the long side; side grasps last.
+    object, turned, snug, across the long side; side grasps last. `unseen`: see `_top_grasp`
+    (`unseen_by(frame, obstacles)`).
 
     Each top grasp comes twice, turned by half a turn (the same pads, another wrist pose).
     """
@@ -262,7 +328,9 @@ def grasp_candidates(
         for dyaw in YAW_OFFSETS:
             for shift in shift_list:
                 for margin, margin_cost in ((PRESHAPE_MARGIN, 0.0), (SNUG_MARGIN, 0.4)):
-                    plan = _top_grasp(geom, c + along * shift, base + dyaw, tcp_z, margin, table_z)
+                    plan = _top_grasp(
+                        geom, c + along * shift, base + dyaw, tcp_z, margin, table_z, unseen
+                    )
                     if plan is None:
                         continue
                     cost = axis_cost + margin_cost + abs(shift) / SHIFT_STEP * 0.5
@@ -508,11 +576,13 @@ class Grasper:
         say = progress or (lambda _m: None)
         geom = ObjectGeometry.from_points(points, self.table_z)
         obstacles = obstacle_points(scene, points, self.table_z) if scene is not None else None
+        view = scene
         failures: list[str] = []
         failed: list[GraspPlan] = []
         attempts = 0
         while attempts <= retries:
-            plans = grasp_candidates(geom, self.table_z, obstacles)
+            unseen = unseen_by(view, obstacles) if view is not None else None
+            plans = grasp_candidates(geom, self.table_z, obstacles, unseen)
             if not plans:
                 if attempts:
                     break
@@ -544,7 +614,7 @@ class Grasper:
                 self._recover()
             failed.append(plan)
             if attempts <= retries:
-                geom, obstacles = self._look_again(geom, points, obstacles, failed)
+                geom, obstacles, view = self._look_again(geom, points, obstacles, view, failed)
         if attempts == 0:
             raise GraspError("unreachable", "I can't reach it: " + "; ".join(failures))
         raise GraspError("failed", f"the grasp failed {attempts} times: " + "; ".join(failures))
@@ -572,12 +642,14 @@ class Grasper:
         geom: ObjectGeometry,
         points: np.ndarray,
         obstacles: np.ndarray | None,
+        view: P.RGBDFrame | None,
         failed: list[GraspPlan],
-    ) -> tuple[ObjectGeometry, np.ndarray | None]:
+    ) -> tuple[ObjectGeometry, np.ndarray | None, P.RGBDFrame | None]:
         """After a failed try: a new frame, the proposal nearest where the object stood.
 
         The try may have pushed it or its neighbours; where nothing is found near, the old
-        view is kept. Where the object moved, the failed grasps no longer say anything.
+        view is kept. Where the object moved, the grasps that failed move with it
+        (`follow_object`). Returns the geometry, the neighbours' points and the frame.
         """
         from skills.proposals import propose  # open3d: only loaded when needed
 
@@ -587,26 +659,26 @@ class Grasper:
             props = propose(frame)
         except PgaError as exc:
             log.info("could not look again (%s); keeping the first view", exc)
-            return geom, obstacles
+            return geom, obstacles, view
         if not props:
-            return geom, obstacles
+            return geom, obstacles, view
         pairs = [(p.box, p.points) for p in props]
         best = best_proposal_near(pairs, geom.center)
         new_points = props[best].points
         moved = float(np.hypot(*(np.median(new_points[:, :2], axis=0) - geom.center)))
         if moved > RELOCATE_RADIUS:
-            return geom, obstacles
+            return geom, obstacles, view
         try:
             new = ObjectGeometry.from_points(new_points, self.table_z)
         except GraspError:
-            return geom, obstacles
+            return geom, obstacles, view
         if not _alike(new, geom):  # a neighbour, or the object knocked over: keep the old view
             log.info("looked again: what is there now does not look like the object")
-            return geom, obstacles
+            return geom, obstacles, view
         shift = float(np.hypot(new.center[0] - geom.center[0], new.center[1] - geom.center[1]))
         log.info("looked again: the object is %.1f cm from where it was", shift * 100)
         failed[:] = follow_object(failed, geom, new)
-        return new, obstacle_points(frame, new_points, self.table_z)
+        return new, obstacle_points(frame, new_points, self.table_z), frame
 
     def _try(
         self,

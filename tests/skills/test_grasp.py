@@ -21,6 +21,7 @@ from skills.grasp import (
     lane_extent,
     q_for_gap,
     same_grasp,
+    unseen_by,
 )
 from skills.robot import RobotClient
 from world import gripper as G
@@ -160,6 +161,38 @@ def test_failed_grasps_follow_the_object_when_a_try_pushed_it() -> None:
     assert same_grasp(moved, grasp_candidates(pushed)[0])  # ... the same one on the object is
     turned = ObjectGeometry.from_points(_box_points((0.33, 0.01), (0.16, 0.06, 0.045), yaw=1.1))
     assert follow_object([failed], g, turned) == []  # turned: the old grasps say nothing
+
+
+def test_a_book_half_hidden_by_a_taller_neighbour_is_gripped_whole() -> None:
+    """A jar in front of a book hides the book's near half from the camera: the pads must not
+    close on the book's last visible point (they would land on its hidden part)."""
+    book = _box_points((0.34, 0.0), (0.088, 0.135, 0.022), yaw=0.0, n=6000)
+    seen = book[book[:, 0] > 0.335]  # the far half: what the camera sees
+
+    def hidden(points: np.ndarray) -> np.ndarray:  # the jar's shadow; the jar itself < 0.30
+        return (points[:, 0] >= 0.30) & (points[:, 0] < 0.335)
+
+    g = ObjectGeometry.from_points(seen)
+    blind = next(p for p in grasp_candidates(g) if abs(first_yaw(p)) < 0.3)
+    aware = [p for p in grasp_candidates(g, unseen=hidden) if abs(first_yaw(p)) < 0.3]
+    assert blind.width < 0.06  # only the visible half: a pad would land on the book
+    assert aware and aware[0].width > 0.08  # as far as the shadow goes: about the whole book
+
+
+def test_unseen_points_are_the_ones_something_nearer_covers() -> None:
+    from skills import protocol as P
+
+    k = P.Intrinsics(64, 48, 60.0, 60.0, 32.0, 24.0)
+    pose = np.eye(4)  # looking straight down from 1 m above (0.3, 0): x right, y down, z down
+    pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    pose[:3, 3] = (0.3, 0.0, 1.0)
+    depth = np.full((48, 64), 1.0, dtype=np.float32)  # the table
+    depth[:, :20] = 0.9  # something 10 cm tall on the left of the image (x < 0.3 - 0.2)
+    frame = P.RGBDFrame(np.zeros((48, 64, 3), np.uint8), depth, k, pose)
+    pts = np.array([[0.05, 0.0, 0.02], [0.35, 0.0, 0.02], [0.05, 0.0, 0.12], [5.0, 0.0, 0.02]])
+    assert unseen_by(frame)(pts).tolist() == [True, False, False, False]
+    neighbour = np.array([[0.052, 0.001, 0.1]])
+    assert unseen_by(frame, neighbour)(pts).tolist() == [False, False, False, False]
 
 
 def first_yaw(plan) -> float:
