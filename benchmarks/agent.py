@@ -50,6 +50,22 @@ def moving_after(
     return when[0] - t0 if when else None
 
 
+def timed_turn(svc, utterance: str, timeout: float = 30.0) -> tuple[list, float | None]:
+    """One turn's replies, and seconds from the utterance to the arm moving (None when it
+    never moved during the turn: a fetch that asks back)."""
+    t0, turn_over, out = time.monotonic(), threading.Event(), {}
+    watcher = threading.Thread(
+        target=lambda: out.update(latency=moving_after(svc.robot, t0, timeout, done=turn_over))
+    )
+    watcher.start()
+    try:
+        replies = svc.say(utterance)
+    finally:
+        turn_over.set()
+        watcher.join()
+    return replies, out.get("latency")
+
+
 def main(argv: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog="pga bench agent", description=__doc__)
     parser.add_argument("--household", default="demo")
@@ -98,20 +114,11 @@ def main(argv: Sequence[str]) -> int:
                 kind = ("heterogeneous", "homogeneous")[k % 2]
                 svc.robot.sim_reset(kind, 61_000 + k, include=[obj["instance"]])
                 svc.dialogue.speaker = obj["owner"]
-                result: dict = {}
-
-                def watch(robot=svc.robot, out=result) -> None:
-                    out["latency"] = moving_after(robot, out["t0"])
-
-                result["t0"] = time.monotonic()
-                watcher = threading.Thread(target=watch)
-                watcher.start()
-                replies = svc.say(f"bring me my {obj['name']}")
-                watcher.join()
+                replies, latency = timed_turn(svc, f"bring me my {obj['name']}")
                 pos = {o["name"]: o["pos"] for o in svc.robot.sim_objects()}[obj["instance"]]
                 ok = math.dist(pos[:2], tray[:2]) < TRAY_RADIUS
-                if result.get("latency") is not None:
-                    latencies.append(result["latency"])
+                if latency is not None:
+                    latencies.append(latency)
                 outcomes.append(
                     {
                         "kind": kind,

@@ -29,7 +29,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from benchmarks.agent import moving_after
+from benchmarks.agent import timed_turn
 from benchmarks.crash import base_memory
 
 INSTANCE, NAME = "book_10", "recipe book"
@@ -79,7 +79,8 @@ def soak(
                 robot.sim_place(INSTANCE, spot="show")
                 taught = " ".join(r.text for r in svc.say(f"this is my {NAME}"))
                 t1 = time.monotonic()
-                fetched, latency = _fetch(svc, f"bring me my {NAME}")
+                replies, latency = timed_turn(svc, f"bring me my {NAME}", FETCH_TIMEOUT_S)
+                fetched = " ".join(r.text for r in replies)
                 t2 = time.monotonic()
                 svc.say(f"forget my {NAME}")
                 forgot = " ".join(r.text for r in svc.say("yes"))
@@ -117,24 +118,6 @@ def _first_last(values: list[float]) -> tuple[float, float] | None:
         return None
     w = min(WINDOW, max(1, len(values) // 2))
     return statistics.median(values[:w]), statistics.median(values[-w:])
-
-
-def _fetch(svc, utterance: str) -> tuple[str, float | None]:
-    """The fetch turn's replies, and seconds from the utterance to the arm moving (None when
-    it never moved: a fetch that asks back)."""
-    t0, turn_over, out = time.monotonic(), threading.Event(), {}
-    watcher = threading.Thread(
-        target=lambda: out.update(
-            latency=moving_after(svc.robot, t0, FETCH_TIMEOUT_S, done=turn_over)
-        )
-    )
-    watcher.start()
-    try:
-        replies = " ".join(r.text for r in svc.say(utterance))
-    finally:
-        turn_over.set()
-        watcher.join()
-    return replies, out.get("latency")
 
 
 def soak_metrics(rows: list[dict]) -> dict[str, float]:

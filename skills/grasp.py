@@ -279,7 +279,8 @@ def unseen_by(
     tree = cKDTree(obst[:, :2]) if len(obst) else None
 
     def unseen(points: np.ndarray) -> np.ndarray:
-        cam = (np.asarray(points, dtype=float) - t) @ rot
+        points = np.asarray(points, dtype=float)
+        cam = (points - t) @ rot
         z = cam[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             u = np.round(cam[:, 0] * k.fx / z + k.cx)
@@ -290,7 +291,7 @@ def unseen_by(
         out[inside] = (d <= 0) | (d < z[inside] - HIDDEN_TOLERANCE)
         if tree is not None and out.any():
             idx = np.flatnonzero(out)
-            dist, _ = tree.query(np.asarray(points, dtype=float)[idx, :2])
+            dist, _ = tree.query(points[idx, :2])
             out[idx[dist < 0.006]] = False
         return out
 
