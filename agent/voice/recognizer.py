@@ -230,7 +230,7 @@ class Recognizer:
 
     def _decode(self, chunks: list[np.ndarray]) -> Transcript:
         """Decode a whole utterance (batch mode; the caller holds the recogniser)."""
-        if not chunks:
+        if not sum(len(c) for c in chunks):  # no audio at all (pocketsphinx fails on it)
             return Transcript("", 0.0, False, self.config.min_confidence)
         pcm, denoised = self.denoised(np.concatenate(chunks))
         dec = self._decoder

@@ -241,6 +241,9 @@ def test_out_of_grammar_speech_is_not_trusted(recognizer) -> None:
 def test_silence_is_not_a_command(recognizer) -> None:
     t = recognizer.transcribe(np.zeros(SAMPLE_RATE, dtype=np.int16))
     assert not t.ok
+    for nothing in (np.zeros(0, dtype=np.int16), np.array([3], dtype=np.int16)):  # an empty WAV
+        t = recognizer.transcribe(nothing)
+        assert (t.ok, t.text) == (False, "")
 
 
 @needs_espeak
