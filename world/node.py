@@ -31,7 +31,16 @@ from world import constants as C
 from world import gripper as G
 from world.description import VELOCITY_LIMITS, description
 from world.household import Household, load_household
-from world.sampler import KINDS, check_settled, lay, sample
+from world.sampler import (
+    KINDS,
+    check_settled,
+    footprint,
+    lay,
+    placed_footprint,
+    quat_yaw,
+    sample,
+    separated,
+)
 from world.scene import CameraConfig, Scene, SceneConfig
 
 log = logging.getLogger(__name__)
@@ -44,6 +53,7 @@ VELOCITY_TOLERANCE = 1.05  # trajectories may touch the published limit, not exc
 GRIPPER_TIMEOUT = 2.0  # [s] sim time for an open / close to settle
 GRIPPER_STILL = 0.002  # [m/s] finger speed below which the fingers have stopped
 PLACE_SETTLE = 0.5  # [s] physics after putting an object down
+PLACE_GAP = 0.01  # [m] clearance an object put on a spot gets from its neighbours' footprints
 HALT_SETTLE = 0.4  # [s] physics after a stop, while the arm brakes (fast mode)
 MAX_PAYLOAD = 4_000_000  # [bytes] larger requests are refused unread
 
@@ -582,11 +592,10 @@ class SimNode:
             (x0, x1), (y0, y1) = C.TABLE_X_RANGE, C.TABLE_Y_RANGE
             if not (x0 < x < x1 and y0 < y < y1) or not math.isfinite(yaw):
                 raise BadRequest(f"pose ({x:.2f}, {y:.2f}) is not on the table")
-            # Whatever stands there is moved aside to storage first.
-            for other in self.scene.on_table():
-                p, _ = self.scene.object_pose(other)
-                if other != name and math.hypot(p[0] - x, p[1] - y) < 0.07:
-                    self.scene.park(other)
+            # Whatever stands there, or so close that the object would land on it, is moved
+            # aside to storage first.
+            for other in self.crowding(name, x, y, yaw):
+                self.scene.park(other)
             self.scene.set_object_pose(
                 name, (x, y, 0.003), (math.cos(yaw / 2), 0, 0, math.sin(yaw / 2))
             )
@@ -594,6 +603,23 @@ class SimNode:
         self._advance(PLACE_SETTLE)
         pos, _ = self.scene.object_pose(name)
         return {"name": name, "pos": pos.tolist(), "on_table": name in self.scene.on_table()}
+
+    def crowding(self, name: str, x: float, y: float, yaw: float) -> list[str]:
+        """Objects on the table whose footprint comes within PLACE_GAP of `name`'s footprint
+        put at (x, y, yaw). A centre distance is not enough: a long glasses case whose centre
+        is 8 cm away can reach under the show spot and tip a bottle put there."""
+        mine = placed_footprint(footprint(self.scene.instances[name]), x, y, yaw)
+        out = []
+        for other in self.scene.on_table():
+            if other == name:
+                continue
+            p, q = self.scene.object_pose(other)
+            theirs = placed_footprint(
+                footprint(self.scene.instances[other]), p[0], p[1], quat_yaw(q)
+            )
+            if not separated(mine, theirs, PLACE_GAP):
+                out.append(other)
+        return out
 
     def _reset(self, body: dict) -> dict:
         if self._motion is not None:

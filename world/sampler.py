@@ -151,13 +151,13 @@ def footprint(inst: Instance, segments: int = 16) -> np.ndarray:
     return xy[hull.vertices]
 
 
-def _corners(poly: np.ndarray, x: float, y: float, yaw: float) -> np.ndarray:
+def placed_footprint(poly: np.ndarray, x: float, y: float, yaw: float) -> np.ndarray:
     """The footprint polygon turned by `yaw` and moved to (x, y)."""
     c, s = math.cos(yaw), math.sin(yaw)
     return poly @ np.array([[c, s], [-s, c]]) + (x, y)
 
 
-def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
+def separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
     """Separating-axis test for two convex polygons (corner arrays), with clearance `gap`."""
     for poly in (a, b):
         for i in range(len(poly)):
@@ -214,8 +214,10 @@ def _place(
                 far = float(np.linalg.norm(anchor_poly - (anchor.x, anchor.y), axis=1).max())
                 far += reach + gap + 0.01
                 if not all(
-                    _separated(
-                        _corners(poly, anchor.x + far * ux, anchor.y + far * uy, yaw), c, gap
+                    separated(
+                        placed_footprint(poly, anchor.x + far * ux, anchor.y + far * uy, yaw),
+                        c,
+                        gap,
                     )
                     for _, c in placed
                 ):
@@ -223,8 +225,8 @@ def _place(
                 near = 0.0
                 for _ in range(12):  # bisection on the distance from the anchor
                     mid = (near + far) / 2
-                    test = _corners(poly, anchor.x + mid * ux, anchor.y + mid * uy, yaw)
-                    if all(_separated(test, c, gap) for _, c in placed):
+                    test = placed_footprint(poly, anchor.x + mid * ux, anchor.y + mid * uy, yaw)
+                    if all(separated(test, c, gap) for _, c in placed):
                         far = mid
                     else:
                         near = mid
@@ -237,10 +239,10 @@ def _place(
                 x, y = r * math.cos(a), r * math.sin(a)
             if not r0 <= math.hypot(x, y) <= r1:
                 continue
-            corners = _corners(poly, x, y, yaw)
+            corners = placed_footprint(poly, x, y, yaw)
             if not _inside_table(corners) or not _clear_of_tray(corners):
                 continue
-            if all(_separated(corners, c, gap) for _, c in placed):
+            if all(separated(corners, c, gap) for _, c in placed):
                 placed.append((Placement(inst.name, x, y, yaw), corners))
                 break
         else:
@@ -273,6 +275,13 @@ def sample(
 
 def _yaw_quat(yaw: float) -> tuple[float, float, float, float]:
     return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+
+
+def quat_yaw(quat) -> float:
+    """The heading [rad] of a body with orientation `quat` (w, x, y, z): where its x axis
+    points in the table plane (objects stand upright or nearly so)."""
+    w, x, y, z = (float(v) for v in quat)
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
 def lay(scene: Scene, arrangement: Arrangement, settle: float = SETTLE_TIME) -> None:

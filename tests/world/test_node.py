@@ -101,6 +101,22 @@ def test_sim_place_and_reset(client: RobotClient) -> None:
         client.sim_reset("messy", 1)
 
 
+def test_placing_on_a_spot_moves_aside_what_reaches_into_it(client: RobotClient) -> None:
+    # A glasses case 9 cm from the show spot, lying along x: its centre is far, its end
+    # (8.5 cm from the centre) lies under the spot. The bottle put there must stand upright.
+    client.sim_reset("sparse", 4)
+    client.sim_place("glasses_case_02", pose=(0.42, 0.0, 0.0))
+    client.sim_place("pill_bottle_03", spot="show")
+    objects = {o["name"]: o for o in client.sim_objects()}
+    assert not objects["glasses_case_02"]["on_table"], "the case was moved aside"
+    w, x, y, _z = objects["pill_bottle_03"]["quat"]
+    assert abs(w) > 0.995 and np.hypot(x, y) < 0.05, "the bottle stands upright"
+    # Something clear of the spot stays where it is.
+    client.sim_place("glasses_case_02", pose=(0.33, 0.16, 0.0))
+    client.sim_place("pill_bottle_03", spot="show")
+    assert {o["name"]: o for o in client.sim_objects()}["glasses_case_02"]["on_table"]
+
+
 GARBAGE = [b"", b"not json", b"\xff\xfe\x00", b"[1, 2, 3]", b'{"command": 5}',
            b'{"times": "x"}', b'{"name": {"a": 1}}', b'{"kind": null, "seed": "s"}',
            json.dumps({"times": [0, 1], "positions": [[0] * 6, [9] * 6],
