@@ -144,6 +144,44 @@ def _regex_alt(items: Iterable[str]) -> str:
     return "(?:" + "|".join(re.escape(i) for i in ordered) + ")" if ordered else "(?!)"
 
 
+_ONE_SLOT = re.compile(r"^(.*?)\s*(<\w+>)\s*([^<>]*)$")
+
+
+def _factored(
+    sentences: list[str], weights: list[float], rules: dict[str, str]
+) -> list[tuple[str, float]]:
+    """The command alternatives with the sentences that differ only in their opening words
+    ("get <obj>", "bring me <obj>", "fetch <obj>", ...) merged into one alternative whose
+    openings are a weighted alternation (a new rule in `rules`) in front of one shared slot.
+
+    The language and every sentence's probability stay the same (the merged alternative
+    weighs the sum, each opening its own share), but pocketsphinx compiles a JSGF rule
+    reference by copying the rule, so each sentence used to carry its own copy of every
+    object name: merging cuts the search graph, and the decoding time, several fold.
+    """
+    groups: dict[tuple[str, str], list[int]] = {}
+    for i, sentence in enumerate(sentences):
+        m = _ONE_SLOT.match(sentence)
+        if m and m.group(1) and "<" not in m.group(1):
+            groups.setdefault((m.group(2), m.group(3)), []).append(i)
+    out: list[tuple[str, float]] = []
+    merged: set[int] = set()
+    for (slot, tail), members in groups.items():
+        if len(members) < 2:
+            continue
+        name = f"lead{sum(r.startswith('lead') for r in rules)}"
+        openings = (_ONE_SLOT.match(sentences[i]).group(1) for i in members)  # type: ignore[union-attr]
+        rules[name] = _alt(
+            f"/{weights[i]:.4g}/ {lead}" for i, lead in zip(members, openings, strict=True)
+        )
+        out.append((f"<{name}> {slot} {tail}".strip(), sum(weights[i] for i in members)))
+        merged.update(members)
+    out += [
+        (s, w) for i, (s, w) in enumerate(zip(sentences, weights, strict=True)) if i not in merged
+    ]
+    return out
+
+
 def build_grammar(
     vocabulary: Vocabulary,
     slot_weight: float = 0.5,
@@ -199,7 +237,7 @@ def build_grammar(
             regexes.append(
                 "".join(regex_parts[p] if i % 2 else re.escape(p) for i, p in enumerate(pieces))
             )
-    rules["command"] = _alt(f"/{w:.4g}/ ( {s} )" for s, w in zip(sentences, weights, strict=True))
+    rules["command"] = _alt(f"/{w:.4g}/ ( {s} )" for s, w in _factored(sentences, weights, rules))
     lines = ["#JSGF V1.0;", "grammar pga;", "public <utterance> = <command>;"]
     lines += [f"<{name}> = {body};" for name, body in rules.items()]
     words = {

@@ -3,6 +3,7 @@ out-of-grammar fallback and speech out without an audio device."""
 
 from __future__ import annotations
 
+import re
 import shutil
 
 import numpy as np
@@ -60,6 +61,23 @@ def test_grammar_accepts_whole_sentences_only() -> None:
     assert not g.accepts("bring me my umbrella")  # nobody's umbrella is known
     assert g.accepts("this is my umbrella")  # but it can be taught
     assert "djokovic" in g.words and "<obj>" in g.jsgf
+
+
+def test_sentences_sharing_a_slot_share_one_copy_of_it() -> None:
+    # pocketsphinx copies a rule at every reference: "get <obj>", "fetch <obj>", "where is
+    # <obj>" ... must reference <obj> once, behind a weighted alternation of their openings,
+    # with the weights they had as separate sentences.
+    g = build_grammar(Vocabulary.of(KNOWN, OWNERS))
+    command = next(line for line in g.jsgf.splitlines() if line.startswith("<command>"))
+    assert command.count("<obj>") <= 3  # openings + <obj>, + <obj> here, rename <obj> to
+    lead = next(line for line in g.jsgf.splitlines() if "bring me" in line)
+    name = lead.split(" = ")[0]
+    weights = [float(w) for w in re.findall(r"/([0-9.e+]+)/ ", lead)]
+    assert len(set(weights)) == 1 and len(weights) >= 10
+    merged = re.search(rf"/([0-9.e+]+)/ \( {re.escape(name)} <obj> \)", command)
+    assert merged and float(merged.group(1)) == pytest.approx(sum(weights), rel=1e-3)
+    for text in ("bring me my wallet", "fetch sam's phone", "is my wallet here", "stop"):
+        assert g.accepts(text)
 
 
 def test_empty_memory_still_builds_a_grammar() -> None:
