@@ -71,6 +71,18 @@ SHIFT_STEP = 0.02  # [m] grasps shifted along the object by multiples of this ..
 MAX_SHIFT = 0.06  # [m] ... up to this ...
 MAX_SHIFT_FRACTION = 0.3  # ... and this fraction of its length (the centre of mass)
 YAW_OFFSETS = (0.0, 0.26, -0.26, 0.52, -0.52)  # [rad] grasps turned from across the object
+BLOCKED_COST = 100.0  # a grasp costs at least this when a neighbour is in the fingers' way
+CLEAR_GAP = 0.025  # [m] a neighbour moved out of the way lands this far from anything seen
+CLEAR_AWAY = 0.12  # [m] ... and this far from the object it was in the way of
+CLEAR_STEP = 0.02  # [m] grid of the places looked at for it
+CLEAR_KEEP_OUT = 0.12  # [m] ... which keep this far from the show spot and the handover tray
+MAX_CLEAR_SPOTS = 4  # places tried (reach) before the neighbour is left where it is
+MAX_CLEARINGS = 2  # neighbours moved out of the way per pick (one on each side)
+FREE_CELL = 0.01  # [m] the table is looked at in cells this size for free places ...
+FREE_MIN_POINTS = 5  # ... seen when they hold this many points ...
+FREE_MAX_HEIGHT = 0.003  # [m] ... and bare when the points' mean height is under this
+APPROACH_SOLUTIONS = 3  # IK solutions tried for the approach's start (`_approach_start`)
+LIFT_INWARD = (0.0, 0.05, 0.10)  # [m] the lift leans this far towards the arm if it must
 MAX_IK_CHECKS = 8  # candidates checked for reach per attempt, best first
 RELOCATE_RADIUS = 0.04  # [m] after a failed try, the object is looked for this far around
 SAME_PLACE = 0.012  # [m] grasps closer than this (and SAME_YAW) are the same grasp
@@ -340,7 +352,7 @@ def grasp_candidates(
                     # (an object wider than its lane says, or two objects seen as one).
                     hits = finger_collisions(plan, obst) + finger_collisions(plan, geom.points)
                     if hits > COLLISION_POINTS:  # in the way: the least in the way first
-                        cost += 100.0 + hits / 10.0
+                        cost += BLOCKED_COST + hits / 10.0
                     for flip in (0.0, math.pi):
                         yaw = math.atan2(plan.rotation[1, 0], plan.rotation[0, 0]) + flip
                         plans.append(
@@ -564,6 +576,7 @@ class Grasper:
         verify_frame: Callable[[], P.RGBDFrame] | None = None,
         retries: int = 1,
         progress: ProgressFn | None = None,
+        clear_way: bool = True,
     ) -> PickResult:
         """Pick the object whose world points are `points`; lifted and held on return.
 
@@ -572,7 +585,9 @@ class Grasper:
         grasps, then raises GraspError with the reason. Before a retry the camera looks again
         (the failed try may have pushed the object, or its neighbours) and the grasp that
         failed is not tried again. `verify_frame` (default: the robot camera) is used to check
-        the lift.
+        the lift. `clear_way`: when every grasp within reach has a neighbour in the fingers'
+        way, that neighbour is first put down elsewhere on the table (`clear_the_way`; up to
+        `MAX_CLEARINGS` of them).
         """
         say = progress or (lambda _m: None)
         geom = ObjectGeometry.from_points(points, self.table_z)
@@ -581,6 +596,7 @@ class Grasper:
         failures: list[str] = []
         failed: list[GraspPlan] = []
         attempts = 0
+        clearings = MAX_CLEARINGS if clear_way else 0
         while attempts <= retries:
             unseen = unseen_by(view, obstacles) if view is not None else None
             plans = grasp_candidates(geom, self.table_z, obstacles, unseen)
@@ -597,6 +613,14 @@ class Grasper:
             )
             if plan is None:
                 break
+            if clearings and plan.cost >= BLOCKED_COST and view is not None and not attempts:
+                clearings -= 1
+                cleared = self.clear_the_way(plan, geom, view, say)
+                if cleared is not None:
+                    points, view = cleared
+                    geom = ObjectGeometry.from_points(points, self.table_z)
+                    obstacles = obstacle_points(view, points, self.table_z)
+                    continue
             attempts += 1
             say(f"grasp attempt {attempts}: {plan.kind}, {plan.width * 100:.1f} cm wide")
             try:
@@ -619,6 +643,93 @@ class Grasper:
         if attempts == 0:
             raise GraspError("unreachable", "I can't reach it: " + "; ".join(failures))
         raise GraspError("failed", f"the grasp failed {attempts} times: " + "; ".join(failures))
+
+    def clear_the_way(
+        self, plan: GraspPlan, geom: ObjectGeometry, scene: P.RGBDFrame, say: ProgressFn
+    ) -> tuple[np.ndarray, P.RGBDFrame] | None:
+        """Move the neighbour most in the way of `plan` elsewhere on the table, as a person
+        would before reaching into a pile; then look again. Returns the object's points and
+        the new frame, or None where nothing was moved (no neighbour stands out, no free
+        place, the neighbour cannot be picked: its pick's own failure is logged, and the arm
+        is back home, out of the camera's view).
+        """
+        from skills.proposals import propose  # open3d: only loaded when needed
+
+        props = propose(scene)
+        if len(props) < 2:
+            return None
+        own = best_proposal_near([(p.box, p.points) for p in props], geom.center)
+        hits = [
+            -1 if i == own else finger_collisions(plan, p.points, self.table_z)
+            for i, p in enumerate(props)
+        ]
+        k = int(np.argmax(hits))
+        if hits[k] <= COLLISION_POINTS:
+            return None
+        other = props[k]
+        try:
+            their = ObjectGeometry.from_points(other.points, self.table_z)
+        except GraspError:
+            return None
+        radius = 0.5 * math.hypot(their.length, their.width)
+        desc = self.robot.description()
+        keep_out = [tuple(desc["show_spot"][:2]), tuple(self.handover[:2])]
+        spots = free_spots(
+            scene, radius, near=their.center, avoid=geom.center, table=desc.get("table", {}),
+            reach_band=self.kin.reach_band, keep_out=keep_out, table_z=self.table_z,
+        )[:MAX_CLEAR_SPOTS]  # fmt: skip
+        if not spots:
+            log.info("no free place on the table for the neighbour in the way")
+            return None
+        say("moving something out of the way")
+        try:
+            held = self.pick(other.points, scene=scene, retries=0, clear_way=False)
+        except (GraspError, UnreachableError) as exc:
+            log.info("could not move the neighbour in the way: %s", exc)
+            self._recover()
+            return self._look_at(geom)
+        try:
+            self._put_aside(held, spots)
+        except (GraspError, UnreachableError, MotionStopped) as exc:
+            if isinstance(exc, MotionStopped) and "stopped by request" in str(exc):
+                raise
+            log.info("putting the neighbour down failed: %s", exc)
+            self._recover()
+            if self.robot.state().holding:  # still in the gripper: let it go over the table
+                log.warning("releasing the neighbour above the table")
+                self.robot.open_gripper()
+        self.go_home()
+        return self._look_at(geom)
+
+    def _put_aside(self, held: PickResult, spots: list[tuple[float, float]]) -> None:
+        """Put `held` down at the first of `spots` the arm reaches; else back where it was."""
+        for spot in spots:
+            try:
+                self.put_down(held, where=spot)
+                return
+            except UnreachableError as exc:
+                log.info("cannot put the neighbour at (%.2f, %.2f): %s", *spot, exc)
+        self.put_down(held)
+
+    def _look_at(self, geom: ObjectGeometry) -> tuple[np.ndarray, P.RGBDFrame] | None:
+        """A new frame and the object's points in it: the proposal nearest where it stood,
+        if it is still there and looks the same; None otherwise."""
+        from skills.proposals import propose
+
+        frame = self.robot.camera()
+        props = propose(frame)
+        if not props:
+            return None
+        best = props[best_proposal_near([(p.box, p.points) for p in props], geom.center)]
+        moved = float(np.hypot(*(np.median(best.points[:, :2], axis=0) - geom.center)))
+        if moved > RELOCATE_RADIUS:
+            return None
+        try:
+            if not _alike(ObjectGeometry.from_points(best.points, self.table_z), geom):
+                return None
+        except GraspError:
+            return None
+        return best.points, frame
 
     def _first_reachable(self, plans: list[GraspPlan], failures: list[str]) -> GraspPlan | None:
         """The first of `plans` whose grasp and pre-grasp poses IK reaches (checked before
@@ -692,14 +803,8 @@ class Grasper:
         self.robot.gripper("move", q=q_for_gap(plan.opening))
         # Arrive from above: a joint move to a point high over the pre-grasp, then straight
         # lines down, so the arm never sweeps through the objects on the table.
-        for z in (self.table_z + SAFE_HEIGHT, plan.pregrasp[2] + 0.12, plan.pregrasp[2]):
-            high = np.array([plan.pregrasp[0], plan.pregrasp[1], max(z, plan.pregrasp[2])])
-            try:
-                self.move_to(high, plan.rotation)
-                break
-            except UnreachableError:
-                if z <= plan.pregrasp[2]:
-                    raise
+        high, q_high, lift_to = self._approach_start(plan)
+        self.robot.execute(plan_joint_path(self.kin, self._q(), q_high, rng=self._rng))
         if high[2] > plan.pregrasp[2] + 1e-3:
             self.line_to(plan.pregrasp, plan.rotation)
         self.line_to(plan.position, plan.rotation)
@@ -715,7 +820,6 @@ class Grasper:
         grip = self.robot.close_gripper()
         if not grip.holding or grip.gap < MIN_GRIP_WIDTH:
             raise GraspError("empty", "the gripper closed on nothing")
-        lift_to = plan.position + np.array([0.0, 0.0, LIFT])
         self.line_to(lift_to, plan.rotation)
         state = self.robot.state()
         if not state.holding:
@@ -727,6 +831,56 @@ class Grasper:
                 "not_lifted", f"the camera still sees the object on the table ({still:.0%} of it)"
             )
         return PickResult(plan, grip, geom, attempt)
+
+    def _approach_start(self, plan: GraspPlan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where the approach starts (high over the pre-grasp, lower if that is out of reach),
+        the joint angles there, and where the lift ends, chosen so that the straight lines
+        down to the grasp and up for the lift can be followed: the first IK solution can put
+        the arm where such a line crosses a singularity ("joint_3 would jump"), another elbow
+        pose not; at the far edge of the reach a straight-up lift leaves the workspace, one
+        that leans towards the arm does not (`LIFT_INWARD`). Checked before the arm moves;
+        raises UnreachableError when nothing works."""
+        q_now = self._q()
+        last: UnreachableError | None = None
+        for z in (self.table_z + SAFE_HEIGHT, plan.pregrasp[2] + 0.12, plan.pregrasp[2]):
+            high = np.array([plan.pregrasp[0], plan.pregrasp[1], max(z, plan.pregrasp[2])])
+            tried: list[np.ndarray] = []
+            for k in range(APPROACH_SOLUTIONS):
+                try:
+                    if k == 0:
+                        q = self.kin.solve_ik(high, plan.rotation, q_current=q_now, rng=self._rng)
+                    else:  # another solution: start the search from other seeds
+                        seeds = self.kin.seeds(high, None, self._rng)[k:]
+                        q = self.kin.solve_ik(high, plan.rotation, seeds=seeds, rng=self._rng)
+                    if any(np.abs(q - t).max() < 0.2 for t in tried):
+                        continue
+                    tried.append(q)
+                    q_line = q
+                    stops = [plan.pregrasp] if high[2] > plan.pregrasp[2] + 1e-3 else []
+                    for target in (*stops, plan.position):
+                        line = plan_cartesian(self.kin, q_line, target, plan.rotation)
+                        q_line = line.positions[-1]
+                    return high, q, self._lift_target(plan, q_line)
+                except UnreachableError as exc:
+                    last = exc
+        assert last is not None
+        raise last
+
+    def _lift_target(self, plan: GraspPlan, q_grasp: np.ndarray) -> np.ndarray:
+        """The first of `LIFT` straight up, or leaning `LIFT_INWARD` towards the arm, that a
+        straight line from the grasp (joint angles `q_grasp`) reaches."""
+        radial = np.array([plan.position[0], plan.position[1], 0.0])
+        radial /= max(float(np.linalg.norm(radial)), 1e-9)
+        last: UnreachableError | None = None
+        for inward in LIFT_INWARD:
+            target = plan.position + np.array([0.0, 0.0, LIFT]) - inward * radial
+            try:
+                plan_cartesian(self.kin, q_grasp, target, plan.rotation)
+                return target
+            except UnreachableError as exc:
+                last = exc
+        assert last is not None
+        raise last
 
     def _recover(self) -> None:
         """After a failed attempt: open, back off upwards, so the next attempt starts clean."""
@@ -757,7 +911,15 @@ class Grasper:
         shift = np.array([x - pick.geometry.center[0], y - pick.geometry.center[1], PLACE_DROP])
         target = plan.position + shift
         free_yaw = where is not None and plan.kind == "top"
-        self.move_to(target + np.array([0.0, 0.0, LIFT]), plan.rotation, free_yaw=free_yaw)
+        radial = np.array([target[0], target[1], 0.0]) / max(float(np.hypot(*target[:2])), 1e-9)
+        for inward in LIFT_INWARD:  # over the place; leaning towards the arm at the far edge
+            try:
+                above = target + np.array([0.0, 0.0, LIFT]) - inward * radial
+                self.move_to(above, plan.rotation, free_yaw=free_yaw)
+                break
+            except UnreachableError:
+                if inward == LIFT_INWARD[-1]:
+                    raise
         state = self.robot.state()
         if not state.holding:  # it fell (or was taken) on the way: nothing to put down
             raise GraspError("dropped", "it fell out of my gripper on the way")
@@ -809,6 +971,65 @@ def occupied_fraction(frame: P.RGBDFrame, geom: ObjectGeometry, table_z: float =
     )
     hits = sum(1 for c, n in zip(cells, counts, strict=True) if n >= 3 and tuple(c) in cells_of)
     return hits / max(len(cells_of), 1)
+
+
+def free_spots(
+    frame: P.RGBDFrame,
+    radius: float,
+    near: tuple[float, float],
+    avoid: tuple[float, float],
+    table: dict,
+    reach_band: tuple[float, float],
+    keep_out: Sequence[tuple[float, float]] = (),
+    table_z: float = 0.0,
+) -> list[tuple[float, float]]:
+    """Places [m] on the table for an object of footprint radius `radius`, nearest `near`
+    first: the camera sees bare table under the whole footprint and nothing standing within
+    `CLEAR_GAP` of it (space it cannot see is not free), inside the arm's top-down
+    `reach_band` and the table's edges, `CLEAR_AWAY` from `avoid`, `CLEAR_KEEP_OUT` from
+    each of `keep_out`. `table`: the robot description's table (centre, size).
+
+    The table is looked at in 1 cm cells: a cell is seen when it holds `FREE_MIN_POINTS`
+    points, and bare when their mean height is under `FREE_MAX_HEIGHT` (the mean of ~30
+    points sits well inside the depth noise, which single points do not: a flat key fob
+    raises a cell by 4 mm, the noise moves the mean by under 1 mm).
+    """
+    pts = frame.points_world()
+    pts = pts[np.isfinite(pts).all(axis=1) & (pts[:, 2] > table_z - 0.02)]
+    pts = pts[pts[:, 2] < table_z + 1.0]
+    if len(pts) == 0:
+        return []
+    cells = np.floor(pts[:, :2] / FREE_CELL).astype(np.int64)
+    keys, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
+    mean_z = np.bincount(inverse.ravel(), weights=pts[:, 2] - table_z) / counts
+    seen = counts >= FREE_MIN_POINTS
+    bare = {tuple(k) for k in keys[seen & (mean_z < FREE_MAX_HEIGHT)]}
+    standing = {tuple(k) for k in keys[(counts >= 3) & (mean_z >= FREE_MAX_HEIGHT)]}
+    cx, cy = (table.get("center") or (0.25, 0.0))[:2]
+    sx, sy = (table.get("size") or (0.6, 0.8))[:2]
+    edge = radius + 0.02
+    xs = np.arange(cx - sx / 2 + edge, cx + sx / 2 - edge + 1e-9, CLEAR_STEP)
+    ys = np.arange(cy - sy / 2 + edge, cy + sy / 2 - edge + 1e-9, CLEAR_STEP)
+    grid = np.array([(x, y) for x in xs for y in ys]).reshape(-1, 2)
+    r = np.hypot(grid[:, 0], grid[:, 1])
+    ok = (r >= reach_band[0] + radius) & (r <= reach_band[1] - radius)
+    ok &= np.hypot(*(grid - np.asarray(avoid)).T) >= CLEAR_AWAY + radius
+    for spot in keep_out:
+        ok &= np.hypot(*(grid - np.asarray(spot)).T) >= CLEAR_KEEP_OUT + radius
+    reach = radius + CLEAR_GAP
+    span = np.arange(-reach, reach + 1e-9, FREE_CELL)
+    disc = np.array([(dx, dy) for dx in span for dy in span if dx * dx + dy * dy <= reach**2])
+    inner = np.hypot(disc[:, 0], disc[:, 1]) <= radius
+    out = []
+    for g in grid[ok]:
+        around = [tuple(c) for c in np.floor((g + disc) / FREE_CELL).astype(np.int64)]
+        if any(c in standing for c in around):
+            continue
+        under = [c for c, i in zip(around, inner, strict=True) if i]
+        if sum(c in bare for c in under) >= 0.9 * len(under):
+            out.append((float(g[0]), float(g[1])))
+    out.sort(key=lambda xy: math.hypot(xy[0] - near[0], xy[1] - near[1]))
+    return out
 
 
 def best_proposal_near(

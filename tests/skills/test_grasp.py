@@ -17,6 +17,7 @@ from skills.grasp import (
     ObjectGeometry,
     finger_collisions,
     follow_object,
+    free_spots,
     grasp_candidates,
     lane_extent,
     q_for_gap,
@@ -209,6 +210,68 @@ def test_too_few_points_is_a_clear_error() -> None:
         ObjectGeometry.from_points(np.zeros((5, 3)) + [0.3, 0, 0.05])
 
 
+class _Points:
+    """A stand-in frame: only `points_world` is needed."""
+
+    def __init__(self, pts: np.ndarray) -> None:
+        self.pts = pts
+
+    def points_world(self) -> np.ndarray:
+        return self.pts
+
+
+def _table_scene(seed: int = 0) -> np.ndarray:
+    """A noisy table top (3 mm depth noise) with a tall box at (0.35, 0.1), flat keys (4 mm)
+    at (0.3, -0.15), and a patch the camera cannot see behind the box."""
+    rng = np.random.default_rng(seed)
+    xy = np.stack(np.meshgrid(np.arange(-0.05, 0.55, 0.003), np.arange(-0.4, 0.4, 0.003)), -1)
+    xy = xy.reshape(-1, 2)
+    hidden = (np.abs(xy[:, 0] - 0.45) < 0.04) & (np.abs(xy[:, 1] - 0.1) < 0.06)
+    xy = xy[~hidden]
+    z = rng.normal(0.0, 0.003, len(xy))
+    box = (np.abs(xy[:, 0] - 0.35) < 0.04) & (np.abs(xy[:, 1] - 0.1) < 0.04)
+    z[box] = 0.08
+    keys = (np.abs(xy[:, 0] - 0.3) < 0.03) & (np.abs(xy[:, 1] + 0.15) < 0.015)
+    z[keys] += 0.004
+    floor = np.column_stack([rng.uniform(-0.5, 1.0, (5000, 2)), np.full(5000, -0.75)])
+    return np.vstack([np.column_stack([xy, z]), floor])
+
+
+def test_free_spots_are_bare_table_within_reach_clear_of_everything() -> None:
+    table = {"center": [0.25, 0.0, 0.0], "size": [0.6, 0.8]}
+    spots = free_spots(
+        _Points(_table_scene()), 0.04, near=(0.3, 0.1), avoid=(0.35, 0.1), table=table,
+        reach_band=(0.2, 0.48), keep_out=[(0.3, 0.3)],
+    )  # fmt: skip
+    assert len(spots) > 5
+    xy = np.array(spots)
+    r = np.hypot(xy[:, 0], xy[:, 1])
+    assert np.all((r >= 0.24 - 1e-9) & (r <= 0.44 + 1e-9)), "inside the reach band"
+    assert np.all(np.abs(xy[:, 1]) <= 0.4 - 0.04), "on the table"
+    assert np.all(np.hypot(xy[:, 0] - 0.35, xy[:, 1] - 0.1) >= 0.16 - 1e-9), "away from it"
+    assert np.all(np.hypot(xy[:, 0] - 0.3, xy[:, 1] - 0.3) >= 0.16 - 1e-9), "off the tray"
+
+    # Not on the flat keys (a 4 mm rise, within the noise of one point), nor where the
+    # camera cannot see.
+    def to_patch(cx, cy, hx, hy):  # distance of each spot to a rectangle
+        return np.hypot(np.maximum(np.abs(xy[:, 0] - cx) - hx, 0.0),
+                        np.maximum(np.abs(xy[:, 1] - cy) - hy, 0.0))  # fmt: skip
+
+    cell = 0.015  # the 1 cm cells blur an edge by up to a cell's diagonal
+    assert np.all(to_patch(0.3, -0.15, 0.03, 0.015) >= 0.04 + 0.025 - cell), "not by the keys"
+    assert np.all(to_patch(0.35, 0.1, 0.04, 0.04) >= 0.04 + 0.025 - cell), "not by the box"
+    assert np.all(to_patch(0.45, 0.1, 0.04, 0.06) >= 0.04 - cell), "not where nothing is seen"
+    d = np.hypot(xy[:, 0] - 0.3, xy[:, 1] - 0.1)
+    assert np.all(np.diff(d) >= -1e-9), "nearest the neighbour's old place first"
+
+
+def test_no_free_spot_on_a_full_table() -> None:
+    pts = _table_scene()
+    pts[pts[:, 2] > -0.1, 2] = 0.05  # everything covered
+    table = {"center": [0.25, 0.0, 0.0], "size": [0.6, 0.8]}
+    assert free_spots(_Points(pts), 0.04, (0.3, 0.0), (0.35, 0.1), table, (0.2, 0.48)) == []
+
+
 @pytest.fixture(scope="module")
 def robot(sim_node):
     with RobotClient(connect=[sim_node.endpoint]) as c:
@@ -257,3 +320,35 @@ def test_rotate_and_capture_in_the_sim(robot: RobotClient) -> None:
     assert len({v.spin for v in result.views}) >= 3, "the views turn the object"
     after = {o["name"]: o for o in robot.sim_objects()}["can_11"]["pos"]
     assert math.dist(before[:2], after[:2]) < 0.03
+
+
+def test_a_boxed_in_object_is_picked_after_moving_its_neighbours_aside(robot) -> None:
+    # A wallet with a jar against one long side and a can against the other, 1.2 cm away:
+    # no top grasp has room for a pad. The robot puts both aside, upright, then picks it.
+    from benchmarks.common import iou
+    from skills.proposals import propose
+
+    robot.sim_reset("sparse", 2)
+    for o in robot.sim_objects():
+        if o["on_table"]:
+            robot.sim_place(o["name"], remove=True)
+    gap = 0.012
+    robot.sim_place("wallet_01", pose=(0.33, -0.12, 0.0))  # 10.4 x 8.4 cm, long side along x
+    robot.sim_place("jar_05", pose=(0.33, -0.12 + 0.042 + gap + 0.039, 0.0))
+    robot.sim_place("can_11", pose=(0.33, -0.12 - 0.042 - gap - 0.033, 0.0))
+    before = {o["name"]: o for o in robot.sim_objects(boxes=True)}
+    frame = robot.camera()
+    prop = max(propose(frame), key=lambda p: iou(p.box, before["wallet_01"]["box"]))
+    grasper = Grasper(robot)
+    said: list[str] = []
+    pick = grasper.pick(prop.points, scene=frame, progress=said.append)
+    now = {o["name"]: o for o in robot.sim_objects()}
+    assert now["wallet_01"]["held"] and now["wallet_01"]["pos"][2] > 0.10
+    assert said.count("moving something out of the way") == 2
+    for name in ("jar_05", "can_11"):
+        assert now[name]["on_table"] and not now[name]["held"]
+        assert math.dist(now[name]["pos"][:2], before[name]["pos"][:2]) > 0.05, "moved aside"
+        w, x, y, _z = now[name]["quat"]
+        assert abs(w) > 0.99 and math.hypot(x, y) < 0.1, f"{name} stands upright"
+    grasper.put_down(pick)
+    grasper.go_home()
