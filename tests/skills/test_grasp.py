@@ -9,11 +9,13 @@ import pytest
 
 from skills.grasp import (
     COLLISION_POINTS,
+    LIFT,
     MAX_GRIP_WIDTH,
     PAD_BELOW_TCP,
     TABLE_CLEARANCE,
     Grasper,
     GraspError,
+    GraspPlan,
     ObjectGeometry,
     finger_collisions,
     follow_object,
@@ -352,3 +354,28 @@ def test_a_boxed_in_object_is_picked_after_moving_its_neighbours_aside(robot) ->
         assert abs(w) > 0.99 and math.hypot(x, y) < 0.1, f"{name} stands upright"
     grasper.put_down(pick)
     grasper.go_home()
+
+
+def test_a_lift_at_the_far_edge_of_the_reach_leans_towards_the_arm() -> None:
+    # At (0.43, 0.22) a 15 cm straight-up lift leaves the arm's workspace; leaning towards
+    # the arm it does not, and the object still rises the full 15 cm.
+    from skills.kinematics import UnreachableError, top_down_rotation
+    from skills.motion import plan_cartesian
+    from world.description import description
+
+    class _Described:
+        def description(self) -> dict:
+            return description()
+
+    grasper = Grasper(_Described())  # type: ignore[arg-type]
+    rot = top_down_rotation(0.8)
+    pos = np.array([0.43, 0.22, 0.11])
+    q = grasper.kin.solve_ik(pos, rot, rng=np.random.default_rng(0))
+    with pytest.raises(UnreachableError):
+        plan_cartesian(grasper.kin, q, pos + [0.0, 0.0, LIFT], rot)
+    plan = GraspPlan("top", pos, rot, np.array([0.0, 0.0, -1.0]), 0.04, 0.0)
+    target = grasper._lift_target(plan, q)
+    assert target[2] == pytest.approx(pos[2] + LIFT)
+    inward = np.hypot(*pos[:2]) - np.hypot(*target[:2])
+    assert 0.0 < inward <= 0.10 + 1e-9
+    plan_cartesian(grasper.kin, q, target, rot)  # followable
