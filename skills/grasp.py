@@ -10,6 +10,8 @@ fingers' path. The clear ones are tried best first through IK (mink) and time-op
 pick is verified twice — the gripper must report something between its pads, and after the
 lift the depth camera must no longer see the object standing where it was. A retry looks
 again (the first try may have pushed the object) and takes a genuinely different grasp.
+Where every grasp within reach has a neighbour in the fingers' way, the neighbour is first
+put down on a free place of the table (`Grasper.clear_the_way`, `free_spots`).
 """
 
 from __future__ import annotations
