@@ -24,6 +24,7 @@ with the table removed, for grasping. Nothing here knows the simulation.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple, overload
@@ -73,7 +74,9 @@ MIN_PART_AREA = 0.0008  # [m^2] smaller top-down fragments are parts (8 cm^2: a 
 ENCLOSED_FRAC = 0.5  # a fragment sharing more than this of its outline with one neighbour is
 #                      part of it (a cap inside a bottle's shoulder)
 MAX_FRAGMENT_AREA = 0.004  # [m^2] a segment up to 40 cm^2 (a phone is ~100) may be a part
-CONVEX_UNION = 0.9  # ... of its neighbour when the two together are this convex from above
+CONVEX_UNION = 0.95  # ... of its neighbour when the two together are this convex from above
+SEAMLESS_UNION = 0.75  # ... or this convex with no height step between them (`_seamless`)
+SEAM_ACROSS = 0.6  # the seam of one plateau cut in two runs this much of its width
 SCORE_PIXELS = 300.0  # [px] proposal score saturates over this size (1 - exp(-n / 300))
 SCORE_HEIGHT = 0.005  # [m] and over this much height above `min_height`
 
@@ -107,6 +110,7 @@ class ProposalConfig:
     enclosed_frac: float = ENCLOSED_FRAC
     max_fragment_area: float = MAX_FRAGMENT_AREA
     convex_union: float = CONVEX_UNION
+    seamless_union: float = SEAMLESS_UNION
     # Optional world-frame workspace box ((x0, y0, z0), (x1, y1, z1)) [m]: points outside it
     # are ignored. None: the table's area decides.
     workspace: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
@@ -590,7 +594,11 @@ def _merge_fragments(
             if key in rejected:
                 continue
             cs = cellseg[flat_cells]
-            if _solidity(flat_cells[(cs == s_) | (cs == t_)], cols) >= cfg.convex_union:
+            solid = _solidity(flat_cells[(cs == s_) | (cs == t_)], cols)
+            if solid >= cfg.convex_union or (
+                solid >= cfg.seamless_union
+                and _seamless(flat_cells, cs, s_, t_, top[top_node[flat_cells]], cols, cfg)
+            ):
                 want[s_] = True
             else:
                 rejected.add(key)
@@ -606,11 +614,53 @@ def _merge_fragments(
         seg = remap[seg]
 
 
+def _seamless(
+    cells: np.ndarray,
+    cellseg: np.ndarray,
+    s: int,
+    t: int,
+    height: np.ndarray,
+    cols: int,
+    cfg: ProposalConfig,
+) -> bool:
+    """Whether segments `s` and `t` (of the top-down `cells`, `cellseg` their segments,
+    `height` their tops) are one plateau cut in two by noise: their tops within `split_step`
+    of each other and of the seam, and the seam running across at least `SEAM_ACROSS` of the
+    narrower one's width. A long thin top (a toothbrush's handle, 5 cells across) can lose
+    its middle to the wall test; two cans that touch meet along a cell or two only.
+    """
+    in_s, in_t = cellseg == s, cellseg == t
+    t_cells = set(cells[in_t].tolist())
+    s_cells = set(cells[in_s].tolist())
+    steps = (1, -1, cols, -cols)
+    seam_s = np.array([any(c + d in t_cells for d in steps) for c in cells[in_s]])
+    seam_t = np.array([any(c + d in s_cells for d in steps) for c in cells[in_t]])
+    if seam_s.sum() < 2 or seam_t.sum() < 2:
+        return False
+    hs, ht = float(np.median(height[in_s])), float(np.median(height[in_t]))
+    seam = np.r_[height[in_s][seam_s], height[in_t][seam_t]]
+    if abs(hs - ht) >= cfg.split_step or min(hs, ht) - float(np.median(seam)) >= cfg.split_step:
+        return False
+
+    def width(sel: np.ndarray) -> float:  # [cells] across the segment's minor axis
+        rc = np.column_stack([cells[sel] // cols, cells[sel] % cols]).astype(float)
+        if len(rc) < 3:
+            return 1.0
+        return math.sqrt(12.0 * max(float(np.linalg.eigvalsh(np.cov(rc.T))[0]), 0.0)) + 1.0
+
+    return max(seam_s.sum(), seam_t.sum()) >= SEAM_ACROSS * min(width(in_s), width(in_t))
+
+
 def _solidity(cells: np.ndarray, cols: int) -> float:
-    """Area of a set of grid cells over the area of their convex hull (1: convex), after a
-    closing (sampling holes) and an opening (stray cells) of the top-down mask."""
+    """The set of grid cells over the grid cells inside their convex hull (1: convex), after
+    a closing (sampling holes) and an opening (stray cells) of the top-down mask.
+
+    Both sides are counted in cells: a convex shape on the grid covers the cells its hull
+    covers, at any turn. (Measuring the hull's area instead penalised thin objects lying at
+    an angle — a toothbrush at 30 degrees scored 0.84 — by the staircase of their edges.)
+    """
     from scipy import ndimage as ndi
-    from scipy.spatial import ConvexHull, QhullError
+    from scipy.spatial import ConvexHull, Delaunay, QhullError
 
     r, c = cells // cols, cells % cols
     mask = np.zeros((int(r.max() - r.min()) + 5, int(c.max() - c.min()) + 5), dtype=bool)
@@ -621,12 +671,11 @@ def _solidity(cells: np.ndarray, cols: int) -> float:
     if len(pts) < 3:
         return 1.0
     try:
-        hull = ConvexHull(pts)
+        hull = Delaunay(pts[ConvexHull(pts).vertices])
     except QhullError:  # all on one line: convex
         return 1.0
-    # hull.volume is the polygon's area and hull.area its perimeter (2-D); the cells'
-    # centres lie half a cell inside the outline.
-    return float(len(pts) / (hull.volume + hull.area / 2 + 1))
+    inside = hull.find_simplex(np.argwhere(np.ones_like(mask)).astype(float), tol=1e-9) >= 0
+    return float(len(pts) / max(int(inside.sum()), 1))
 
 
 def _proposal(

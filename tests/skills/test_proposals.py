@@ -266,3 +266,60 @@ def test_without_a_pose_the_largest_plane_faces_the_camera() -> None:
     assert isinstance(plane, Plane)
     assert plane.normal[2] < -0.999
     assert plane.height(np.zeros(3)) == pytest.approx(1.2, abs=1e-3)
+
+
+def test_a_toothbrush_lying_at_an_angle_is_one_proposal() -> None:
+    # A long thin top (17 mm across) at an angle: noise can break its plateau in two and the
+    # halves must be put together again (`_seamless`; the convexity of the two is measured
+    # in grid cells, so a thin diagonal object is not penalised by its staircase edges).
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    pytest.importorskip("mujoco")
+    import math
+
+    from world.household import load_household
+    from world.scene import CameraConfig, Scene, SceneConfig
+
+    household = load_household(HOUSEHOLD)
+    brushes = [i.name for i in household.instances if i.name.startswith("toothbrush")]
+    cfg = SceneConfig(camera=CameraConfig(depth_noise=True))
+    found_all = []
+    with Scene(household.instances, cfg) as scene:
+        for k, (x, y, yaw) in enumerate(
+            [(0.33, 0.12, 0.5), (0.30, -0.12, 1.1), (0.38, 0.05, 2.0), (0.27, 0.2, 2.6),
+             (0.36, -0.2, 0.9), (0.31, 0.0, 2.3)]
+        ):  # fmt: skip
+            scene.reset()
+            name = brushes[k % len(brushes)]
+            scene.set_object_pose(name, (x, y, 0.003), (math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)))
+            scene.step(0.5)
+            frame = scene.render(np.random.default_rng(k))
+            boxes, _ = visible_boxes(scene.segmentation(), scene.object_names)
+            found = propose(frame)
+            found_all.append(len(match(found.boxes, {name: boxes[name]}, IOU)) == 1)
+    assert all(found_all), found_all
+
+
+def test_convexity_is_measured_in_cells_at_any_turn() -> None:
+    import math
+
+    from skills.proposals import CONVEX_UNION, _solidity
+
+    cols, cell = 600, 0.003
+
+    def cells(points) -> np.ndarray:
+        return np.unique([int(y / cell) * cols + int(x / cell) for x, y in points])
+
+    def strip(angle: float, width: float, length: float = 0.2):
+        a = math.radians(angle)
+        return [(0.9 + s * math.cos(a) - t * math.sin(a), 0.9 + s * math.sin(a) + t * math.cos(a))
+                for s in np.arange(-length / 2, length / 2, cell / 2)
+                for t in np.arange(-width / 2, width / 2, cell / 2)]  # fmt: skip
+
+    def disc(x: float, y: float, r: float):
+        steps = np.arange(-r, r, cell / 2)
+        return [(x + u, y + v) for u in steps for v in steps if u * u + v * v <= r * r]
+
+    for angle in (0, 20, 30, 60, 80):
+        assert _solidity(cells(strip(angle, 0.017)), cols) >= CONVEX_UNION, angle
+    two_cans = cells(disc(0.9, 0.9, 0.033) + disc(0.966, 0.9, 0.033))
+    assert _solidity(two_cans, cols) < CONVEX_UNION
