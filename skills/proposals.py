@@ -12,7 +12,9 @@ geometry, so it works on any RGB-D frame with intrinsics and a camera pose (a re
    have no depth step; clusters that reach past the table's edge (an arm) are dropped;
 3. touching objects are split on a top-down height map: each object's top is a plateau and
    neighbours meet at a height step (a "wall"); fragments that are small, enclosed by one
-   neighbour or that make it convex are merged back (a handle, a cap, a button panel);
+   neighbour or that make it convex are merged back (a handle, a cap, a button panel), and
+   so are two halves of one plateau that noise cut apart (no step along a seam that runs
+   across them: a toothbrush's handle);
 4. each segment of at least `min_pixels` becomes a `Proposal` with its pixel box and mask.
 
 Limits (measured by `pga bench proposals`): touching objects of the same height whose tops
