@@ -393,6 +393,21 @@ def grasp_candidates(
     return plans
 
 
+def plan_grasps(
+    geom: ObjectGeometry,
+    table_z: float = 0.0,
+    obstacles: np.ndarray | None = None,
+    unseen: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> list[GraspPlan]:
+    """`grasp_candidates`; where taking the object to go on into what the camera cannot see
+    (`unseen`) leaves no grasp at all (every lane wider than the gripper), the grasps of what
+    is seen of it."""
+    plans = grasp_candidates(geom, table_z, obstacles, unseen)
+    if not plans and unseen is not None:
+        plans = grasp_candidates(geom, table_z, obstacles)
+    return plans
+
+
 def same_grasp(a: GraspPlan, b: GraspPlan) -> bool:
     """Whether two grasps put the pads in the same place (half a turn apart counts)."""
     if a.kind != b.kind:
@@ -601,14 +616,21 @@ class Grasper:
         clearings = MAX_CLEARINGS if clear_way else 0
         while attempts <= retries:
             unseen = unseen_by(view, obstacles) if view is not None else None
-            plans = grasp_candidates(geom, self.table_z, obstacles, unseen)
+            plans = plan_grasps(geom, self.table_z, obstacles, unseen)
             if not plans:
                 if attempts:
                     break
+                size = f"{geom.width * 100:.0f} x {geom.length * 100:.0f} cm"
+                if geom.width > MAX_GRIP_WIDTH:
+                    raise GraspError(
+                        "too_wide",
+                        f"the object is {size} across: wider than my gripper's "
+                        f"{MAX_GRIP_WIDTH * 100:.0f} cm on both sides",
+                    )
                 raise GraspError(
-                    "too_wide",
-                    f"the object is {geom.width * 100:.0f} x {geom.length * 100:.0f} cm across: "
-                    f"wider than my gripper's {MAX_GRIP_WIDTH * 100:.0f} cm on both sides",
+                    "no_grasp",
+                    f"I found no place for my fingers on it ({size}): too little of it is in "
+                    "view, or it is wider than it looks",
                 )
             plan = self._first_reachable(
                 [p for p in plans if not any(same_grasp(p, f) for f in failed)], failures

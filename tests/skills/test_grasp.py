@@ -22,6 +22,7 @@ from skills.grasp import (
     free_spots,
     grasp_candidates,
     lane_extent,
+    plan_grasps,
     q_for_gap,
     same_grasp,
     unseen_by,
@@ -379,3 +380,16 @@ def test_a_lift_at_the_far_edge_of_the_reach_leans_towards_the_arm() -> None:
     inward = np.hypot(*pos[:2]) - np.hypot(*target[:2])
     assert 0.0 < inward <= 0.10 + 1e-9
     plan_cartesian(grasper.kin, q, target, rot)  # followable
+
+
+def test_when_hidden_space_leaves_no_grasp_the_seen_object_is_grasped() -> None:
+    # Everything around a 7 cm box is "unseen": taken to go on there, it is wider than the
+    # gripper on every side; the grasps of what is seen of it remain.
+    g = ObjectGeometry.from_points(_box_points((0.3, 0.0), (0.12, 0.07, 0.03), yaw=0.0))
+
+    def all_unseen(pts: np.ndarray) -> np.ndarray:
+        return np.ones(len(pts), dtype=bool)
+
+    assert grasp_candidates(g, unseen=all_unseen) == []
+    plans = plan_grasps(g, unseen=all_unseen)
+    assert plans and plans[0].width == pytest.approx(0.07, abs=0.01)
