@@ -113,6 +113,7 @@ class ProposalConfig:
     max_fragment_area: float = MAX_FRAGMENT_AREA
     convex_union: float = CONVEX_UNION
     seamless_union: float = SEAMLESS_UNION
+    seam_across: float = SEAM_ACROSS
     # Optional world-frame workspace box ((x0, y0, z0), (x1, y1, z1)) [m]: points outside it
     # are ignored. None: the table's area decides.
     workspace: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
@@ -627,7 +628,7 @@ def _seamless(
 ) -> bool:
     """Whether segments `s` and `t` (of the top-down `cells`, `cellseg` their segments,
     `height` their tops) are one plateau cut in two by noise: their tops within `split_step`
-    of each other and of the seam, and the seam running across at least `SEAM_ACROSS` of the
+    of each other and of the seam, and the seam running across at least `seam_across` of the
     narrower one's width. A long thin top (a toothbrush's handle, 5 cells across) can lose
     its middle to the wall test; two cans that touch meet along a cell or two only.
     """
@@ -650,7 +651,7 @@ def _seamless(
             return 1.0
         return math.sqrt(12.0 * max(float(np.linalg.eigvalsh(np.cov(rc.T))[0]), 0.0)) + 1.0
 
-    return max(seam_s.sum(), seam_t.sum()) >= SEAM_ACROSS * min(width(in_s), width(in_t))
+    return max(seam_s.sum(), seam_t.sum()) >= cfg.seam_across * min(width(in_s), width(in_t))
 
 
 def _solidity(cells: np.ndarray, cols: int) -> float:
