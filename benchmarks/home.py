@@ -31,6 +31,9 @@ CACHE = Path(tempfile.gettempdir()) / "pga-bench-homes"
 TEACH_SEED = 90_000  # tables used while teaching, far from Reminiscence / test seeds
 MATCH_IOU = 0.5  # a node shows a sim object when its box overlaps the true box this much
 TEACH_ATTEMPTS = 3  # a teach that fails (the object slipped) is rolled back and shown again
+# Part of the cache key: bump it when what a home holds changes with the code (v2: the
+# proposals merge the halves of one plateau, and the sim node clears the show spot, 2026-12-14).
+HOME_VERSION = "v2"
 
 
 @dataclass
@@ -100,7 +103,7 @@ def build_home(
     encoder = load_encoder()
     home = load_household(household)
     personal = [p for p in home.personal_objects if owners is None or p.owner in owners]
-    key = json.dumps([household, n, seed, views, owners, encoder.encoder_id, "v1"])
+    key = json.dumps([household, n, seed, views, owners, encoder.encoder_id, HOME_VERSION])
     folder = CACHE / hashlib.sha1(key.encode()).hexdigest()[:12]
     done = folder / "home.json"
     if done.exists() and not refresh:

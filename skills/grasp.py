@@ -1003,7 +1003,7 @@ def free_spots(
     near: tuple[float, float],
     avoid: tuple[float, float],
     table: dict,
-    reach_band: tuple[float, float],
+    reach_band: Sequence[float],
     keep_out: Sequence[tuple[float, float]] = (),
     table_z: float = 0.0,
 ) -> list[tuple[float, float]]:

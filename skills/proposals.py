@@ -600,7 +600,7 @@ def _merge_fragments(
             solid = _solidity(flat_cells[(cs == s_) | (cs == t_)], cols)
             if solid >= cfg.convex_union or (
                 solid >= cfg.seamless_union
-                and _seamless(flat_cells, cs, s_, t_, top[top_node[flat_cells]], cols, cfg)
+                and _seamless(flat_cells, cs, int(s_), t_, top[top_node[flat_cells]], cols, cfg)
             ):
                 want[s_] = True
             else:
