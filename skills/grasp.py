@@ -641,8 +641,7 @@ class Grasper:
                 clearings -= 1
                 cleared = self.clear_the_way(plan, geom, view, say)
                 if cleared is not None:
-                    points, view = cleared
-                    geom = ObjectGeometry.from_points(points, self.table_z)
+                    points, view, geom = cleared
                     obstacles = obstacle_points(view, points, self.table_z)
                     continue
             attempts += 1
@@ -670,12 +669,12 @@ class Grasper:
 
     def clear_the_way(
         self, plan: GraspPlan, geom: ObjectGeometry, scene: P.RGBDFrame, say: ProgressFn
-    ) -> tuple[np.ndarray, P.RGBDFrame] | None:
+    ) -> tuple[np.ndarray, P.RGBDFrame, ObjectGeometry] | None:
         """Move the neighbour most in the way of `plan` elsewhere on the table, as a person
-        would before reaching into a pile; then look again. Returns the object's points and
-        the new frame, or None where nothing was moved (no neighbour stands out, no free
-        place, the neighbour cannot be picked: its pick's own failure is logged, and the arm
-        is back home, out of the camera's view).
+        would before reaching into a pile; then look again. Returns the object's points, the
+        new frame and the object's geometry in it (`_look_at`), or None where nothing was
+        moved (no neighbour stands out, no free place, the neighbour cannot be picked: its
+        pick's own failure is logged, and the arm is back home, out of the camera's view).
         """
         from skills.proposals import propose  # open3d: only loaded when needed
 
@@ -735,10 +734,12 @@ class Grasper:
                 log.info("cannot put the neighbour at (%.2f, %.2f): %s", *spot, exc)
         self.put_down(held)
 
-    def _look_at(self, geom: ObjectGeometry) -> tuple[np.ndarray, P.RGBDFrame] | None:
-        """A new frame and the object's points in it: the proposal nearest where it stood,
-        if it is still there and looks the same; None otherwise."""
-        from skills.proposals import propose
+    def _look_at(
+        self, geom: ObjectGeometry
+    ) -> tuple[np.ndarray, P.RGBDFrame, ObjectGeometry] | None:
+        """A new frame, the object's points in it and their geometry: the proposal nearest
+        where it stood, if it is still there and looks the same; None otherwise."""
+        from skills.proposals import propose  # open3d: only loaded when needed
 
         frame = self.robot.camera()
         props = propose(frame)
@@ -749,11 +750,13 @@ class Grasper:
         if moved > RELOCATE_RADIUS:
             return None
         try:
-            if not _alike(ObjectGeometry.from_points(best.points, self.table_z), geom):
-                return None
+            new = ObjectGeometry.from_points(best.points, self.table_z)
         except GraspError:
             return None
-        return best.points, frame
+        if not _alike(new, geom):  # a neighbour, or the object knocked over
+            log.info("looked again: what is there now does not look like the object")
+            return None
+        return best.points, frame, new
 
     def _first_reachable(self, plans: list[GraspPlan], failures: list[str]) -> GraspPlan | None:
         """The first of `plans` whose grasp and pre-grasp poses IK reaches (checked before
@@ -787,30 +790,15 @@ class Grasper:
         view is kept. Where the object moved, the grasps that failed move with it
         (`follow_object`). Returns the geometry, the neighbours' points and the frame.
         """
-        from skills.proposals import propose  # open3d: only loaded when needed
-
         try:
             self.go_home()  # out of the camera's view
-            frame = self.robot.camera()
-            props = propose(frame)
+            seen = self._look_at(geom)
         except PgaError as exc:
             log.info("could not look again (%s); keeping the first view", exc)
             return geom, obstacles, view
-        if not props:
+        if seen is None:
             return geom, obstacles, view
-        pairs = [(p.box, p.points) for p in props]
-        best = best_proposal_near(pairs, geom.center)
-        new_points = props[best].points
-        moved = float(np.hypot(*(np.median(new_points[:, :2], axis=0) - geom.center)))
-        if moved > RELOCATE_RADIUS:
-            return geom, obstacles, view
-        try:
-            new = ObjectGeometry.from_points(new_points, self.table_z)
-        except GraspError:
-            return geom, obstacles, view
-        if not _alike(new, geom):  # a neighbour, or the object knocked over: keep the old view
-            log.info("looked again: what is there now does not look like the object")
-            return geom, obstacles, view
+        new_points, frame, new = seen
         shift = float(np.hypot(new.center[0] - geom.center[0], new.center[1] - geom.center[1]))
         log.info("looked again: the object is %.1f cm from where it was", shift * 100)
         failed[:] = follow_object(failed, geom, new)
@@ -893,11 +881,8 @@ class Grasper:
     def _lift_target(self, plan: GraspPlan, q_grasp: np.ndarray) -> np.ndarray:
         """The first of `LIFT` straight up, or leaning `LIFT_INWARD` towards the arm, that a
         straight line from the grasp (joint angles `q_grasp`) reaches."""
-        radial = np.array([plan.position[0], plan.position[1], 0.0])
-        radial /= max(float(np.linalg.norm(radial)), 1e-9)
         last: UnreachableError | None = None
-        for inward in LIFT_INWARD:
-            target = plan.position + np.array([0.0, 0.0, LIFT]) - inward * radial
+        for target in lifted(plan.position):
             try:
                 plan_cartesian(self.kin, q_grasp, target, plan.rotation)
                 return target
@@ -935,14 +920,13 @@ class Grasper:
         shift = np.array([x - pick.geometry.center[0], y - pick.geometry.center[1], PLACE_DROP])
         target = plan.position + shift
         free_yaw = where is not None and plan.kind == "top"
-        radial = np.array([target[0], target[1], 0.0]) / max(float(np.hypot(*target[:2])), 1e-9)
-        for inward in LIFT_INWARD:  # over the place; leaning towards the arm at the far edge
+        aboves = lifted(target)  # over the place; leaning towards the arm at the far edge
+        for k, above in enumerate(aboves):
             try:
-                above = target + np.array([0.0, 0.0, LIFT]) - inward * radial
                 self.move_to(above, plan.rotation, free_yaw=free_yaw)
                 break
             except UnreachableError:
-                if inward == LIFT_INWARD[-1]:
+                if k == len(aboves) - 1:
                     raise
         state = self.robot.state()
         if not state.holding:  # it fell (or was taken) on the way: nothing to put down
@@ -956,6 +940,14 @@ class Grasper:
         """Put the held object on the handover tray for the person, step back, go home."""
         self.put_down(pick, where=(float(self.handover[0]), float(self.handover[1])))
         self.go_home()
+
+
+def lifted(position: np.ndarray) -> list[np.ndarray]:
+    """`LIFT` above `position` [m]: straight up, then leaning `LIFT_INWARD` towards the arm."""
+    radial = np.array([position[0], position[1], 0.0])
+    radial /= max(float(np.linalg.norm(radial)), 1e-9)
+    up = np.asarray(position, dtype=float) + np.array([0.0, 0.0, LIFT])
+    return [up - inward * radial for inward in LIFT_INWARD]
 
 
 def _tool_rotation(state: P.RobotState) -> np.ndarray:

@@ -633,11 +633,9 @@ def _seamless(
     its middle to the wall test; two cans that touch meet along a cell or two only.
     """
     in_s, in_t = cellseg == s, cellseg == t
-    t_cells = set(cells[in_t].tolist())
-    s_cells = set(cells[in_s].tolist())
-    steps = (1, -1, cols, -cols)
-    seam_s = np.array([any(c + d in t_cells for d in steps) for c in cells[in_s]])
-    seam_t = np.array([any(c + d in s_cells for d in steps) for c in cells[in_t]])
+    steps = np.array([1, -1, cols, -cols])
+    seam_s = np.isin(cells[in_s, None] + steps, cells[in_t]).any(axis=1)
+    seam_t = np.isin(cells[in_t, None] + steps, cells[in_s]).any(axis=1)
     if seam_s.sum() < 2 or seam_t.sum() < 2:
         return False
     hs, ht = float(np.median(height[in_s])), float(np.median(height[in_t]))

@@ -159,21 +159,19 @@ def _factored(
     reference by copying the rule, so each sentence used to carry its own copy of every
     object name: merging cuts the search graph, and the decoding time, several fold.
     """
-    groups: dict[tuple[str, str], list[int]] = {}
+    groups: dict[tuple[str, str], list[tuple[int, str]]] = {}  # (slot, tail) -> (i, opening)
     for i, sentence in enumerate(sentences):
         m = _ONE_SLOT.match(sentence)
         if m and m.group(1) and "<" not in m.group(1):
-            groups.setdefault((m.group(2), m.group(3)), []).append(i)
+            groups.setdefault((m.group(2), m.group(3)), []).append((i, m.group(1)))
     out: list[tuple[str, float]] = []
     merged: set[int] = set()
-    for (slot, tail), members in groups.items():
-        if len(members) < 2:
+    for (slot, tail), openings in groups.items():
+        if len(openings) < 2:
             continue
+        members = [i for i, _ in openings]
         name = f"lead{sum(r.startswith('lead') for r in rules)}"
-        openings = (_ONE_SLOT.match(sentences[i]).group(1) for i in members)  # type: ignore[union-attr]
-        rules[name] = _alt(
-            f"/{weights[i]:.4g}/ {lead}" for i, lead in zip(members, openings, strict=True)
-        )
+        rules[name] = _alt(f"/{weights[i]:.4g}/ {lead}" for i, lead in openings)
         out.append((f"<{name}> {slot} {tail}".strip(), sum(weights[i] for i in members)))
         merged.update(members)
     out += [
