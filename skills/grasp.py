@@ -552,6 +552,7 @@ class Grasper:
         self.handover = tuple(desc["handover_spot"])
         self.home = np.asarray(desc.get("home", self.kin.home), dtype=float)
         self._rng = np.random.default_rng(0)
+        self._picking = False
 
     # -- motion helpers ----------------------------------------------------------------------
     def _q(self) -> np.ndarray:
@@ -606,6 +607,26 @@ class Grasper:
         way, that neighbour is first put down elsewhere on the table (`clear_the_way`; up to
         `MAX_CLEARINGS` of them).
         """
+        if self._picking:  # a neighbour moved out of the way, within a pick
+            return self._pick(points, scene, verify_frame, retries, progress, clear_way)
+        # Every pick starts from the same random state (IK seeds): the same scene gives the
+        # same pick, whatever was picked before, so a failure can be replayed.
+        self._rng = np.random.default_rng(0)
+        self._picking = True
+        try:
+            return self._pick(points, scene, verify_frame, retries, progress, clear_way)
+        finally:
+            self._picking = False
+
+    def _pick(
+        self,
+        points: np.ndarray,
+        scene: P.RGBDFrame | None,
+        verify_frame: Callable[[], P.RGBDFrame] | None,
+        retries: int,
+        progress: ProgressFn | None,
+        clear_way: bool,
+    ) -> PickResult:
         say = progress or (lambda _m: None)
         geom = ObjectGeometry.from_points(points, self.table_z)
         obstacles = obstacle_points(scene, points, self.table_z) if scene is not None else None

@@ -18,6 +18,7 @@ import math
 import queue
 import threading
 import time
+import zlib
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -166,7 +167,7 @@ class SimNode:
         self._running = threading.Event()
         self._wake = threading.Event()  # set when a request arrives (fast mode sleeps on it)
         self._encoder = ThreadPoolExecutor(max_workers=1, thread_name_prefix="pga-encode")
-        self._rng = np.random.default_rng(cfg.seed)
+        self._rng = np.random.default_rng(cfg.seed)  # depth noise; reseeded with each table
         self._motion: _Motion | None = None
         self._gripper: _GripperAction | None = None
         self._state: dict = {}
@@ -204,6 +205,10 @@ class SimNode:
         self._clock_base += self.scene.data.time  # the robot clock never runs backwards
         self._settle_until = 0.0
         lay(self.scene, arrangement)
+        # The camera's noise follows from the table too: the same reset shows the same
+        # frames whatever was rendered before (a benchmark's failure can be replayed alone).
+        self._rng = np.random.default_rng([self.cfg.seed & 0xFFFFFFFF, zlib.crc32(kind.encode()),
+                                           seed & 0xFFFFFFFF])  # fmt: skip
         self._hold_current()
         problems = check_settled(self.scene, arrangement)
         if problems:
@@ -351,9 +356,9 @@ class SimNode:
         elif req.kind == "objects":
             _finish(req.query, P.ok(objects=self._objects(bool(req.body.get("boxes", False)))))
         elif req.kind == "place":
-            _finish(req.query, P.ok(**self._place(req.body)))
+            self._answer(req.query, P.ok(**self._place(req.body)))
         elif req.kind == "reset":
-            _finish(req.query, P.ok(**self._reset(req.body)))
+            self._answer(req.query, P.ok(**self._reset(req.body)))
         else:  # pragma: no cover - the enqueuers only make the kinds above
             raise BadRequest(f"unknown request {req.kind}")
 
@@ -382,13 +387,13 @@ class SimNode:
         self._hold_current()
         self._settle_until = self.scene.data.time + HALT_SETTLE  # let the arm brake to rest
         if self._motion is not None:
-            _finish(self._motion.query, P.error(reason, q=self._arm_q().tolist()))
-            self._motion = None
+            m, self._motion = self._motion, None
+            self._answer(m.query, P.error(reason, q=self._arm_q().tolist()))
         if self._gripper is not None:
             slide = float(self.scene.data.qpos[self._finger_qpos])
             self.scene.data.ctrl[self._grip_act] = slide
-            _finish(self._gripper.query, P.error(reason, **self._gripper_status()))
-            self._gripper = None
+            g, self._gripper = self._gripper, None
+            self._answer(g.query, P.error(reason, **self._gripper_status()))
 
     def _advance(self, seconds: float) -> None:
         d = self.scene.data
@@ -414,7 +419,7 @@ class SimNode:
             m = self._motion
             self._motion = None
             self.scene.data.ctrl[self._arm_act] = m.positions[-1]
-            _finish(
+            self._answer(
                 m.query,
                 P.ok(q=self._arm_q().tolist(), max_tracking_error=round(m.max_error, 5),
                      max_speed=m.max_speed.round(4).tolist(), duration=float(m.times[-1])),
@@ -492,7 +497,7 @@ class SimNode:
         done = g.still_since is not None and d.time - g.still_since > 0.1
         if done or d.time - g.start_time > GRIPPER_TIMEOUT:
             self._gripper = None
-            _finish(g.query, P.ok(**self._gripper_status()))
+            self._answer(g.query, P.ok(**self._gripper_status()))
 
     def _gripper_status(self) -> dict:
         slide = float(self.scene.data.qpos[self._finger_qpos])
@@ -521,7 +526,22 @@ class SimNode:
                 return self._object_bodies[body]
         return None
 
+    def _answer(self, query: Any, payload: dict) -> None:
+        """Reply to a request that changed the robot or the table, with the state brought up
+        to date first: a client that asks for the state on the answer must not get one from
+        before it (in fast mode the published state can be many sim steps old)."""
+        self._snapshot()
+        _finish(query, payload)
+
     def _publish(self, publisher: Any) -> None:
+        state = self._snapshot()
+        try:
+            publisher.put(json.dumps(state), encoding="application/json")
+        except Exception as exc:  # noqa: BLE001 - a closing session must not crash the loop
+            log.debug("state publish failed: %s", exc)
+
+    def _snapshot(self) -> dict:
+        """The robot's state now, kept for state queries (and returned)."""
         d = self.scene.data
         slide = float(d.qpos[self._finger_qpos])
         tcp = d.site(C.TCP_SITE)
@@ -540,10 +560,7 @@ class SimNode:
         ).to_dict()
         with self._state_lock:
             self._state = state
-        try:
-            publisher.put(json.dumps(state), encoding="application/json")
-        except Exception as exc:  # noqa: BLE001 - a closing session must not crash the loop
-            log.debug("state publish failed: %s", exc)
+        return state
 
     # -- sim-only services -------------------------------------------------------------------
     def _objects(self, with_boxes: bool) -> list[dict]:
