@@ -61,6 +61,34 @@ def test_trajectory_runs_within_velocity_limits(client: RobotClient) -> None:
     assert np.abs(np.array(client.state().q) - q0).max() < 0.01
 
 
+def test_the_state_asked_for_on_an_answer_is_the_state_it_answered_with(client) -> None:
+    # Fast mode publishes at 30 Hz of wall time, many sim steps apart: an answer to a motion
+    # must not be followed by a state from before it (the grasp checks where the TCP ended).
+    kin = ArmKinematics(client.description())
+    q0 = np.array(client.state().q)
+    for target in ([0.33, -0.10, 0.25], [0.40, 0.10, 0.20]):
+        result = client.execute(plan_pose_move(kin, np.array(client.state().q),
+                                               np.array(target), top_down_rotation(0.0)))  # fmt: skip
+        state = client.state()
+        assert not state.moving
+        assert np.array(state.q) == pytest.approx(np.array(result.q), abs=1e-9)
+    grip = client.close_gripper()
+    assert client.state().gripper_gap == pytest.approx(grip.gap, abs=1e-9)
+    client.open_gripper()
+    client.execute(plan_joint_move(np.array(client.state().q), q0, kin.limits))
+
+
+def test_the_same_table_shows_the_same_frames_whatever_came_before(client) -> None:
+    client.sim_reset("cluttered", 3)
+    first = client.camera().depth
+    for _ in range(3):
+        client.camera()  # other frames in between: the noise generator moves on
+    client.sim_reset("sparse", 2)
+    client.camera()
+    client.sim_reset("cluttered", 3)
+    assert np.array_equal(client.camera().depth, first)
+
+
 def test_gripper_open_close(client: RobotClient) -> None:
     closed = client.close_gripper()
     assert closed.gap < 0.002 and not closed.holding
