@@ -67,8 +67,8 @@ def test_the_state_asked_for_on_an_answer_is_the_state_it_answered_with(client) 
     kin = ArmKinematics(client.description())
     q0 = np.array(client.state().q)
     for target in ([0.33, -0.10, 0.25], [0.40, 0.10, 0.20]):
-        result = client.execute(plan_pose_move(kin, np.array(client.state().q),
-                                               np.array(target), top_down_rotation(0.0)))  # fmt: skip
+        q = np.array(client.state().q)
+        result = client.execute(plan_pose_move(kin, q, np.array(target), top_down_rotation(0.0)))
         state = client.state()
         assert not state.moving
         assert np.array(state.q) == pytest.approx(np.array(result.q), abs=1e-9)
