@@ -338,7 +338,7 @@ def calibrated_threshold(emb, labels, fixed, initial, image_ids, config) -> floa
     not that object. Those runner-ups are the scores that "something else" reaches, look-alikes
     included (they stand side by side on the homogeneous tables). The threshold is the
     RUNNER_UP_QUANTILE of them (a score another thing reaches in 5 % of the pictures), the
-    median over the taught objects. The first version cut the per-image *best* scores with
+    (upper) median over the taught objects. The first version cut the per-image *best* scores with
     Otsu's method; that split "same kind of thing" from "nothing like it" and let the
     look-alikes in (`kim` home: threshold 0.42, 1,577 propagated labels for 8 objects that
     appear ~550 times in all).
@@ -365,7 +365,12 @@ def calibrated_threshold(emb, labels, fixed, initial, image_ids, config) -> floa
                   if b - a >= 2]  # fmt: skip
         if len(second) >= 4:
             cuts.append(float(np.quantile(second, RUNNER_UP_QUANTILE)))
-    return float(np.median(cuts)) if cuts else float(config.threshold)
+    # The upper median: with an even number of objects, not the mean of the two middle cuts.
+    # On look-alike homes the cuts fall into two groups (objects whose look-alikes stand beside
+    # them, ~0.73; the others, ~0.43) and their mean is a score neither group's runner-ups
+    # reach, which lets look-alikes in (demo: 0.59, 1.3 % of the labels on no object at all).
+    # Erring to the higher cut costs coverage; a wrong label teaches the grounder a wrong thing.
+    return float(np.sort(cuts)[len(cuts) // 2]) if cuts else float(config.threshold)
 
 
 def one_per_image(labels, confidence, image_ids, fixed) -> np.ndarray:

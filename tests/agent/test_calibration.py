@@ -54,3 +54,23 @@ def test_look_alikes_beside_the_object_set_the_threshold(tmp_path) -> None:
     assert (truth[prop] == obj.id).sum() >= 13
     assert (truth[prop] != obj.id).sum() <= 6
     assert res.iterations <= PASSES
+
+
+def test_with_an_even_number_of_objects_the_higher_middle_cut_is_the_threshold() -> None:
+    # Two objects: in every image a node close to each of them. The runner-up to object 0
+    # scores 0.5 in every image, the runner-up to object 1 scores 0.2. The mean of the two
+    # middle cuts (0.35) is a score no runner-up reaches; the threshold is the higher one.
+    from agent.learning import calibrated_threshold
+    from skills.propagate import PropagationConfig
+
+    e0, e1 = np.eye(3)[0], np.eye(3)[1]
+    a = np.array([0.9, 0.2, np.sqrt(1 - 0.81 - 0.04)])  # like object 0
+    b = np.array([0.5, 0.8, np.sqrt(1 - 0.25 - 0.64)])  # like object 1
+    n_images = 6
+    emb = np.array([e0, e1] + [v for _ in range(n_images) for v in (a, b)], dtype=np.float32)
+    labels = np.array([0, 1] + [-1] * (2 * n_images))
+    fixed = labels >= 0
+    image_ids = np.array([100, 101] + [i for i in range(n_images) for _ in (a, b)])
+    config = PropagationConfig(threshold=0.99)
+    t = calibrated_threshold(emb, labels, fixed, fixed, image_ids, config)
+    assert abs(t - 0.5) < 1e-6, t
