@@ -552,7 +552,6 @@ class Grasper:
         self.handover = tuple(desc["handover_spot"])
         self.home = np.asarray(desc.get("home", self.kin.home), dtype=float)
         self._rng = np.random.default_rng(0)
-        self._picking = False
 
     # -- motion helpers ----------------------------------------------------------------------
     def _q(self) -> np.ndarray:
@@ -607,16 +606,11 @@ class Grasper:
         way, that neighbour is first put down elsewhere on the table (`clear_the_way`; up to
         `MAX_CLEARINGS` of them).
         """
-        if self._picking:  # a neighbour moved out of the way, within a pick
-            return self._pick(points, scene, verify_frame, retries, progress, clear_way)
         # Every pick starts from the same random state (IK seeds): the same scene gives the
-        # same pick, whatever was picked before, so a failure can be replayed.
+        # same pick, whatever was picked before, so a failure can be replayed. (A neighbour
+        # moved out of the way is picked with `_pick`, on the pick's own random state.)
         self._rng = np.random.default_rng(0)
-        self._picking = True
-        try:
-            return self._pick(points, scene, verify_frame, retries, progress, clear_way)
-        finally:
-            self._picking = False
+        return self._pick(points, scene, verify_frame, retries, progress, clear_way)
 
     def _pick(
         self,
@@ -727,7 +721,8 @@ class Grasper:
             return None
         say("moving something out of the way")
         try:
-            held = self.pick(other.points, scene=scene, retries=0, clear_way=False)
+            held = self._pick(other.points, scene, None, retries=0, progress=None,
+                              clear_way=False)  # fmt: skip
         except (GraspError, UnreachableError) as exc:
             log.info("could not move the neighbour in the way: %s", exc)
             self._recover()

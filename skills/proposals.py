@@ -591,16 +591,17 @@ def _merge_fragments(
         # (a remote's button panel, a wallet's flap, a toothbrush's head).
         frag = (best_dst >= 0) & ~want & (area > 0) & (area < max_frag)
         frag &= area <= area[np.maximum(best_dst, 0)]
+        cs = cellseg[flat_cells]
+        cell_top = top[top_node[flat_cells]]
         for s_ in np.flatnonzero(frag):
             t_ = int(best_dst[s_])
             key = (int(s_), t_, int(area[s_]), int(area[t_]))
             if key in rejected:
                 continue
-            cs = cellseg[flat_cells]
             solid = _solidity(flat_cells[(cs == s_) | (cs == t_)], cols)
             if solid >= cfg.convex_union or (
                 solid >= cfg.seamless_union
-                and _seamless(flat_cells, cs, int(s_), t_, top[top_node[flat_cells]], cols, cfg)
+                and _seamless(flat_cells, cs, int(s_), t_, cell_top, cols, cfg)
             ):
                 want[s_] = True
             else:
