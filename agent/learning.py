@@ -326,51 +326,78 @@ class TeachError(PgaError):
 
 
 # -- propagation -----------------------------------------------------------------------------
-RUNNER_UP_QUANTILE = 0.95  # the threshold: this quantile of the runner-up scores (below)
 PASSES = 1  # propagation passes in the product; the paper repeats up to 3 (docs/learning.md)
 
 
-def calibrated_threshold(emb, labels, fixed, initial, image_ids, config) -> float:
-    """The propagation threshold from this memory's own scores (no truth).
+def calibrated_thresholds(emb, labels, fixed, initial, image_ids, config) -> np.ndarray:
+    """Each taught object's propagation threshold from this memory's own scores (no truth):
+    (K,) similarities, one per object index.
 
     An object appears at most once in an image, so in every image with two or more
     proposals the *runner-up* — the second most similar node to a taught object — is surely
-    not that object. Those runner-ups are the scores that "something else" reaches, look-alikes
-    included (they stand side by side on the homogeneous tables). The threshold is the
-    RUNNER_UP_QUANTILE of them (a score another thing reaches in 5 % of the pictures), the
-    (upper) median over the taught objects. The first version cut the per-image *best* scores with
-    Otsu's method; that split "same kind of thing" from "nothing like it" and let the
-    look-alikes in (`kim` home: threshold 0.42, 1,577 propagated labels for 8 objects that
-    appear ~550 times in all).
+    not that object. The highest runner-up score over the Reminiscence is the best that
+    something else ever reached (a look-alike standing beside the object, on the homogeneous
+    tables); a node is taken for the object only if it beats that. Objects with look-alikes
+    in the home get a high bar, the others a low one, so each keeps the coverage its
+    look-alikes allow. An object seen in fewer than 4 such images gets `config.threshold`.
+
+    Before (all measured with `pga bench propagation`, docs/benchmarks.md): one threshold for
+    every object, the (upper) median over the objects of each one's 95 % runner-up quantile —
+    the `demo` home 62 % accurate, `kim` 39 %: the objects with look-alikes took them in above
+    the shared cut. Per object, the 95 % quantile let in the 5 % of pictures where a look-alike
+    scores like the object (59 %); the highest runner-up, 90 % (coverage 61 %, as before). And
+    the first version cut the per-image *best* scores with Otsu's method, which split "same kind
+    of thing" from "nothing like it" and let every look-alike in.
     """
     seeds = fixed & (labels >= 0)
     k = int(labels[seeds].max()) + 1 if seeds.any() else 0
+    bars = np.full(k, float(config.threshold))
     if k == 0:
-        return float(config.threshold)
+        return bars
     w = np.where(initial, config.taught_weight, 1.0)
     proto = np.zeros((k, emb.shape[1]))
     for u in range(k):
         m = seeds & (labels == u)
-        proto[u] = (emb[m] * w[m, None]).sum(0) / max(w[m].sum(), 1e-9)
+        if m.any():
+            proto[u] = (emb[m] * w[m, None]).sum(0) / max(w[m].sum(), 1e-9)
     free = np.flatnonzero(~fixed)
     scores = emb[free] @ proto.T  # (F, K): S(o, u) against the seeds
     order = np.argsort(image_ids[free], kind="stable")
     imgs = image_ids[free][order]
     starts = np.flatnonzero(np.r_[True, imgs[1:] != imgs[:-1]])
     ends = np.r_[starts[1:], len(imgs)]
-    cuts = []
+    pairs = [(a, b) for a, b in zip(starts, ends, strict=True) if b - a >= 2]
     for u in range(k):
         col = scores[order, u]
-        second = [np.partition(col[a:b], -2)[-2] for a, b in zip(starts, ends, strict=True)
-                  if b - a >= 2]  # fmt: skip
-        if len(second) >= 4:
-            cuts.append(float(np.quantile(second, RUNNER_UP_QUANTILE)))
-    # The upper median: with an even number of objects, not the mean of the two middle cuts.
-    # On look-alike homes the cuts fall into two groups (objects whose look-alikes stand beside
-    # them, ~0.73; the others, ~0.43) and their mean is a score neither group's runner-ups
-    # reach, which lets look-alikes in (demo: 0.59, 1.3 % of the labels on no object at all).
-    # Erring to the higher cut costs coverage; a wrong label teaches the grounder a wrong thing.
-    return float(np.sort(cuts)[len(cuts) // 2]) if cuts else float(config.threshold)
+        second = [np.partition(col[a:b], -2)[-2] for a, b in pairs]
+        if len(second) >= 4 and (seeds & (labels == u)).any():
+            bars[u] = float(np.max(second))
+    return bars
+
+
+OVERSIZE = 1.4  # a box this many times the object's median box diagonal is two objects
+OVERSIZE_MIN_NODES = 8  # ... judged once the object has this many propagated nodes
+
+
+def drop_oversized(labels, boxes, fixed) -> np.ndarray:
+    """Unlabel propagated nodes whose box is far bigger than the object's other propagated
+    boxes: a proposal that merged the object with its neighbours (two pill bottles side by
+    side, one box) looks like the object, and the threshold lets it in.
+
+    The Reminiscence boxes of one object differ in size by perspective and pose: their
+    diagonals stay within ~1.3 of the median (the table spans ~0.9-1.6 m from the camera); a
+    second object beside the first makes the diagonal ~1.5-1.7 times as long. Judged on the
+    object's propagated nodes only (the views are close-ups, far bigger). On the `demo` and
+    `kim` homes this removes the 3 merged boxes among 433 propagated labels and no right one
+    (`pga bench propagation`).
+    """
+    out = np.array(labels, copy=True)
+    diag = np.hypot(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])
+    for u in np.unique(out[(out >= 0) & ~fixed]):
+        rows = np.flatnonzero((out == u) & ~fixed)
+        if len(rows) >= OVERSIZE_MIN_NODES:
+            out[rows[diag[rows] > OVERSIZE * np.median(diag[rows])]] = -1
+    return out
 
 
 def one_per_image(labels, confidence, image_ids, fixed) -> np.ndarray:
@@ -400,7 +427,8 @@ class PropagationStats:
     propagated: dict[int, int]  # object id -> nodes labelled by propagation
     iterations: int
     seconds: float
-    threshold: float = float("nan")
+    threshold: float = float("nan")  # the lowest of the objects' thresholds
+    thresholds: dict[int, float] = field(default_factory=dict)  # object id -> its threshold
 
 
 @dataclass
@@ -410,8 +438,9 @@ class Propagated:
     labels: np.ndarray  # (N,) object id, -1 = none
     sources: np.ndarray  # (N,) "taught" / "view" / "corrected" / "propagated" / ""
     confidence: np.ndarray  # (N,) NaN where not propagated
-    threshold: float
+    threshold: float  # the lowest threshold a node had to beat
     iterations: int
+    thresholds: dict[int, float] = field(default_factory=dict)  # object id -> its threshold
 
 
 def propagation_embeddings(table, head: bool = True) -> np.ndarray:
@@ -443,14 +472,14 @@ def propagate_labels(
     """Propagate a node table's taught / view / corrected labels (Sec. III-C), in memory.
 
     `views=False` is PassivePGA: only the taught images seed it, the views stay out of the
-    graph. Without a `config` the threshold is calibrated on the table itself
-    (`calibrated_threshold`) and propagation makes `passes` pass(es); an object gets at most one
+    graph. Without a `config` each object's threshold is calibrated on the table itself
+    (`calibrated_thresholds`) and propagation makes `passes` pass(es); an object gets at most one
     node per image. Without `emb` the nodes are compared through the instance head and the
     instance encoder (`propagation_embeddings`).
     """
     from dataclasses import replace
 
-    from skills.propagate import PropagationConfig, propagate
+    from skills.propagate import PropagationConfig, label_limits, propagate
 
     n = len(table)
     keep_fixed = table.fixed & (views | (table.sources != "view"))
@@ -472,17 +501,23 @@ def propagate_labels(
     if config is None:
         config = PropagationConfig()
         if calibrate:
-            t = calibrated_threshold(*args, table.image_ids[active], config)
-            config = replace(config, threshold=t, max_iterations=passes)
+            bars = calibrated_thresholds(*args, table.image_ids[active], config)
+            config = replace(config, threshold=float(bars.min()),
+                             label_thresholds=tuple(float(b) for b in bars),
+                             max_iterations=passes)  # fmt: skip
     result = propagate(*args, config)
     new = one_per_image(result.labels, result.confidence, table.image_ids[active], fixed)
+    new = drop_oversized(new, np.asarray(table.boxes, np.float64)[active], fixed)
     rows = np.flatnonzero(active)
     for k, r in enumerate(rows):
         if not fixed[k] and new[k] >= 0:
             out_l[r] = object_ids[int(new[k])]
             out_s[r] = "propagated"
             conf[r] = result.confidence[k]
-    return Propagated(out_l, out_s, conf, float(config.threshold), int(result.iterations))
+    bars = label_limits(config, len(object_ids))
+    thresholds = {oid: float(bars[k]) for k, oid in enumerate(object_ids)}
+    return Propagated(out_l, out_s, conf, float(config.threshold), int(result.iterations),
+                      thresholds)  # fmt: skip
 
 
 def run_propagation(
@@ -504,6 +539,7 @@ def run_propagation(
         memory.set_labels(table.ids[prop], res.labels[prop], "propagated", res.confidence[prop])
     objects = sorted({int(v) for v in table.labels[table.fixed] if v >= 0})
     counts = {oid: int(((res.labels == oid) & prop).sum()) for oid in objects}
+    seconds = time.monotonic() - t0
     return PropagationStats(
-        len(objects), len(table), counts, res.iterations, time.monotonic() - t0, res.threshold
+        len(objects), len(table), counts, res.iterations, seconds, res.threshold, res.thresholds
     )

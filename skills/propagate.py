@@ -14,10 +14,12 @@ stays (or becomes) unlabelled; labelled nodes join O^K, and the pass repeats unt
 10 % of O^R (the non-fixed nodes) changed label in a pass, or for at most 3 passes.
 
 Decision rule, shared by both implementations so that they agree exactly: scores closer than
-`score_tol` count as equal. A node is labelled iff best > threshold + score_tol, where best is
-its highest score; it takes the lowest label index whose score is ≥ best − score_tol (ties go to
-the lower index), and its confidence is that label's mean similarity S. A label with no nodes
-(other than o itself) is no candidate for o.
+`score_tol` count as equal. A node's candidate is the lowest label index whose score is
+≥ best − score_tol, where best is its highest score (ties go to the lower index); it takes that
+label iff best > limit + score_tol, where the limit is the threshold or, when the config gives
+per-label thresholds (`label_thresholds`), the larger of the threshold and that label's own; its
+confidence is that label's mean similarity S. A label with no nodes (other than o itself) is no
+candidate for o.
 
 * `propagate_reference` follows Algorithm 1 with plain Python loops, in either order: "batch"
   (every node sees the labels as they were at the start of the pass: Jacobi) or "inplace" (the
@@ -63,6 +65,10 @@ _U32 = 2.0**-24  # float32 unit roundoff
 @dataclass(frozen=True)
 class PropagationConfig:
     threshold: float = DEFAULT_THRESHOLD  # a node is labelled iff its best S exceeds this
+    # Optional per-label bars (label index -> similarity): a node whose best label is u is
+    # labelled only if its S also exceeds label_thresholds[u]. The product's calibration gives
+    # each object its own (`agent.learning.calibrated_thresholds`); the paper has one.
+    label_thresholds: tuple[float, ...] | None = None
     taught_weight: float = TAUGHT_WEIGHT  # weight of `initial` nodes in the mean (others: 1)
     max_iterations: int = MAX_ITERATIONS
     stop_fraction: float = STOP_FRACTION
@@ -72,6 +78,10 @@ class PropagationConfig:
     def __post_init__(self) -> None:
         if not math.isfinite(self.threshold):
             raise ValueError(f"threshold must be a finite similarity, got {self.threshold}")
+        if self.label_thresholds is not None and not all(
+            math.isfinite(t) for t in self.label_thresholds
+        ):
+            raise ValueError(f"label_thresholds must be finite, got {self.label_thresholds}")
         if not self.taught_weight > 0:
             raise ValueError(f"taught_weight must be > 0, got {self.taught_weight}")
         if self.max_iterations < 1:
@@ -144,7 +154,19 @@ def _inputs(
     if np.any(init & ~(fix & (lab >= 0))):
         raise ValueError("initial (taught) images must be fixed and labelled: set fixed[i] too")
     weight = np.where(init, config.taught_weight, 1.0)
-    return _Inputs(e, lab, fix.copy(), weight, int(lab.max()) + 1 if n else 0)
+    n_labels = int(lab.max()) + 1 if n else 0
+    per_label = config.label_thresholds
+    if per_label is not None and len(per_label) < n_labels:
+        raise ValueError(f"label_thresholds has {len(per_label)} bars for {n_labels} labels")
+    return _Inputs(e, lab, fix.copy(), weight, n_labels)
+
+
+def label_limits(config: PropagationConfig, n_labels: int) -> NDArray[np.float64]:
+    """(U,) the score each label's candidates must exceed (before score_tol)."""
+    limits = np.full(n_labels, float(config.threshold))
+    if config.label_thresholds is not None:
+        limits = np.maximum(limits, np.asarray(config.label_thresholds[:n_labels], np.float64))
+    return limits
 
 
 def _self_dots(e: NDArray[np.float32], chunk: int) -> NDArray[np.float32]:
@@ -163,12 +185,15 @@ def _self_dots(e: NDArray[np.float32], chunk: int) -> NDArray[np.float32]:
     return out
 
 
-def _pick(scores: list[float], threshold: float, tol: float) -> tuple[int, float]:
-    """The decision rule on one node's scores (−inf: no candidate): (label or −1, confidence)."""
+def _pick(scores: list[float], limits: list[float], tol: float) -> tuple[int, float]:
+    """The decision rule on one node's scores (−inf: no candidate) and the labels' limits:
+    (label or −1, confidence)."""
     best = max(scores, default=-math.inf)
-    if not best > threshold + tol:
+    if best == -math.inf:
         return -1, math.nan
     u = next(u for u, s in enumerate(scores) if s >= best - tol)
+    if not best > limits[u] + tol:
+        return -1, math.nan
     return u, scores[u]
 
 
@@ -190,6 +215,7 @@ def propagate_reference(
     e64 = inp.e.astype(np.float64)
     n, n_u = len(inp.labels), inp.n_labels
     weight = inp.weight.tolist()
+    limits = label_limits(cfg, n_u).tolist()
     current = inp.labels.tolist()
     confidence = [math.nan] * n
     o_r = [i for i in range(n) if not inp.fixed[i]]  # O^R: every node propagation may label
@@ -209,7 +235,7 @@ def propagate_reference(
                 n_u_w[u] += weight[k]  # N_u += 1
                 count[u] += 1
             scores = [s_u[u] / n_u_w[u] if count[u] else -math.inf for u in range(n_u)]
-            label, conf = _pick(scores, cfg.threshold, cfg.score_tol)  # argmax if > threshold
+            label, conf = _pick(scores, limits, cfg.score_tol)  # argmax if > threshold
             if label != current[o]:
                 changed += 1
             current[o], confidence[o] = label, conf  # O^K gains (or loses) o
@@ -332,11 +358,14 @@ def _decide(
     best = s[rows, arg].astype(np.float64)
     s[rows, arg] = -np.inf
     second = s.max(axis=1).astype(np.float64)
-    limit = cfg.threshold + cfg.score_tol
+    lim = label_limits(cfg, len(t.counts)) + cfg.score_tol
+    limit = lim[arg]
     above = best > limit
     with np.errstate(invalid="ignore"):
         near_limit = np.abs(best - limit) <= 2 * err
-        near_tie = above & (best - second <= cfg.score_tol + 2 * err)
+        # With per-label limits a near tie decides the limit too, labelled or not.
+        tied = best - second <= cfg.score_tol + 2 * err
+        near_tie = tied if cfg.label_thresholds is not None else above & tied
     unsure = near_limit | near_tie
     labels = np.where(above, arg, -1).astype(np.int64)
     conf = np.where(above, best, np.nan)
@@ -345,7 +374,7 @@ def _decide(
         exact = _scores_exact(x[redo], own[redo], w_own[redo], t)
         top = exact.max(axis=1)
         win = np.argmax(exact >= (top - cfg.score_tol)[:, None], axis=1)
-        ok = top > limit
+        ok = top > lim[win]
         labels[redo] = np.where(ok, win, -1)
         conf[redo] = np.where(ok, exact[np.arange(len(redo)), win], np.nan)
     return labels, conf

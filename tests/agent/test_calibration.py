@@ -48,19 +48,20 @@ def test_look_alikes_beside_the_object_set_the_threshold(tmp_path) -> None:
     res = propagate_labels(table, table.embeddings(), None, views=True, calibrate=True)
     truth = np.array(truth)
     prop = res.sources == "propagated"
-    assert 0.76 < res.threshold < 0.93, res.threshold  # above the look-alikes, below the mug
+    bar = res.thresholds[obj.id]
+    assert 0.76 < bar < 0.93, bar  # above the look-alikes, below the mug
     # the mug found in (nearly) every picture of it; of the 25 pictures with only its
-    # look-alike, only the few whose look-alike scores in the runner-ups' top 5 % are taken
+    # look-alike, only one whose look-alike beats every look-alike seen beside the mug
     assert (truth[prop] == obj.id).sum() >= 13
-    assert (truth[prop] != obj.id).sum() <= 6
+    assert (truth[prop] != obj.id).sum() <= 2
     assert res.iterations <= PASSES
 
 
-def test_with_an_even_number_of_objects_the_higher_middle_cut_is_the_threshold() -> None:
+def test_each_object_gets_the_highest_score_its_runner_ups_reach() -> None:
     # Two objects: in every image a node close to each of them. The runner-up to object 0
-    # scores 0.5 in every image, the runner-up to object 1 scores 0.2. The mean of the two
-    # middle cuts (0.35) is a score no runner-up reaches; the threshold is the higher one.
-    from agent.learning import calibrated_threshold
+    # scores 0.5 in every image, the runner-up to object 1 scores 0.2 (one shared threshold
+    # would let object 1's look-alikes in at 0.2, or cost object 0 its appearances at 0.5).
+    from agent.learning import calibrated_thresholds
     from skills.propagate import PropagationConfig
 
     e0, e1 = np.eye(3)[0], np.eye(3)[1]
@@ -72,5 +73,27 @@ def test_with_an_even_number_of_objects_the_higher_middle_cut_is_the_threshold()
     fixed = labels >= 0
     image_ids = np.array([100, 101] + [i for i in range(n_images) for _ in (a, b)])
     config = PropagationConfig(threshold=0.99)
-    t = calibrated_threshold(emb, labels, fixed, fixed, image_ids, config)
-    assert abs(t - 0.5) < 1e-6, t
+    bars = calibrated_thresholds(emb, labels, fixed, fixed, image_ids, config)
+    np.testing.assert_allclose(bars, [0.5, 0.2], atol=1e-6)
+    # An object seen in too few images keeps the configured threshold.
+    few = calibrated_thresholds(emb[:8], labels[:8], fixed[:8], fixed[:8], image_ids[:8], config)
+    np.testing.assert_allclose(few, [0.99, 0.99])
+
+
+def test_a_propagated_box_far_bigger_than_the_object_is_dropped() -> None:
+    # Ten propagated boxes of one object, ~40 x 60 px (perspective: ±15 %), and one that
+    # merged it with a neighbour (90 x 60 px): only the merged one loses its label. A fixed
+    # node (a close-up view, much bigger) neither counts nor is dropped.
+    from agent.learning import drop_oversized
+
+    sizes = [(40, 60), (44, 66), (36, 54), (40, 62), (42, 58), (38, 60), (40, 60), (46, 64),
+             (34, 52), (40, 60), (90, 60), (300, 280)]  # fmt: skip
+    boxes = np.array([[0, 0, w, h] for w, h in sizes], np.float64)
+    labels = np.zeros(len(sizes), np.int64)
+    fixed = np.zeros(len(sizes), bool)
+    fixed[-1] = True
+    out = drop_oversized(labels, boxes, fixed)
+    assert out.tolist() == [0] * 10 + [-1, 0]
+    # With too few propagated boxes to know the object's size, nothing is judged.
+    few = drop_oversized(labels[-4:], boxes[-4:], fixed[-4:])
+    assert few.tolist() == [0, 0, 0, 0]

@@ -118,6 +118,49 @@ def test_vectorised_equals_reference_on_clustered_memory_graphs(seed: int) -> No
     assert vec.propagated.sum() > 50  # the calibrated run labels the objects' appearances
 
 
+@pytest.mark.parametrize("seed", range(16))
+def test_vectorised_equals_reference_with_per_label_thresholds(seed: int) -> None:
+    rng = np.random.default_rng(500 + seed)
+    e, labels, fixed, initial = _random_graph(rng)
+    n_labels = int(labels.max()) + 1
+    bars = tuple(float(v) for v in rng.uniform(-0.3, 0.9, n_labels))
+    threshold = float(rng.uniform(-0.5, 0.3))
+    _assert_same(*_both(e, labels, fixed, initial, threshold=threshold, label_thresholds=bars))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_per_label_thresholds_agree_on_exact_ties_and_boundary_scores(seed: int) -> None:
+    rng = np.random.default_rng(700 + seed)
+    for _ in range(25):
+        n, dim, objects = int(rng.integers(10, 80)), int(rng.integers(2, 5)), 3
+        pool = rng.integers(-1, 2, size=(5, dim)).astype(np.float64)
+        pool[np.all(pool == 0, axis=1), 0] = 1.0
+        pool = _unit(pool)
+        e = pool[rng.integers(0, len(pool), n)]
+        seeds = rng.choice(n, min(n, 2 * objects), replace=False)
+        labels, fixed, _ = _seeded(n, {int(i): k % objects for k, i in enumerate(seeds)})
+        exact = [0.0, 0.5, -0.5, float(pool[0].astype(np.float64) @ pool[1])]
+        bars = tuple(float(rng.choice(exact)) for _ in range(objects))
+        _assert_same(*_both(e, labels, fixed, None, threshold=-1.0, label_thresholds=bars,
+                            chunk_rows=16))  # fmt: skip
+
+
+def test_a_label_bar_rejects_its_own_candidates_only() -> None:
+    # Seeds of objects 0 (0°) and 1 (90°); candidates at 10° (to object 0, S = cos 10°) and
+    # 80° (to object 1, S = cos 10°). A bar of 0.99 on object 0 leaves its candidate
+    # unlabelled — it does not go to object 1 instead — and object 1's is taken as before.
+    e = _angles(0.0, 90.0, 10.0, 80.0)
+    labels, fixed, _ = _seeded(4, {0: 0, 1: 1})
+    for r in _both(e, labels, fixed, threshold=0.5, label_thresholds=(0.99, 0.5)):
+        assert r.labels.tolist() == [0, 1, -1, 1]
+    for r in _both(e, labels, fixed, threshold=0.5, label_thresholds=(0.5, 0.5)):
+        assert r.labels.tolist() == [0, 1, 0, 1]
+    with pytest.raises(ValueError, match="2 labels"):
+        propagate(e, labels, fixed, None, PropagationConfig(label_thresholds=(0.5,)))
+    with pytest.raises(ValueError, match="finite"):
+        PropagationConfig(label_thresholds=(0.5, math.nan))
+
+
 def test_an_exact_tie_goes_to_the_lower_object_index() -> None:
     # the candidate (index 2) lies exactly between the seeds of objects 0 and 1
     e = np.concatenate([_angles(0.0, 90.0), _angles(45.0)])
