@@ -23,7 +23,7 @@ from enum import StrEnum
 
 from agent.core import Agent
 from agent.events import Progress, Reply, Status
-from agent.phrases import HELP, owner_phrase, place_words
+from agent.phrases import HELP, owner_phrase, place_words, teach_summary
 
 log = logging.getLogger(__name__)
 
@@ -511,12 +511,7 @@ class DialogueManager:
             except BaseException:  # learning failed after the capture: undo the teach
                 agent.rollback_new_teaches(before)
                 raise
-        tail = ""
-        if tables < 400:
-            tail = (
-                f" I've looked at {tables} pictures so far — I'll keep learning it as I see more."
-            )
-        return [f"Got it — I found {whose} {name} in {found} of my {tables} pictures.{tail}"]
+        return [teach_summary(whose, name, found, tables)]
 
     # -- memory edits ------------------------------------------------------------------------
     def _on_forget(self, intent) -> list[str]:

@@ -63,6 +63,23 @@ def describe_proposal(obs, i: int, others: list[int]) -> str:
     return f"the one {place_words(c[0], c[1])}"
 
 
+def teach_summary(whose: str, name: str, found: int, tables: int) -> str:
+    """The reply that ends a teach: in how many of the Reminiscence's pictures the object was
+    found (`whose` is `owner_phrase`'s "your" or "Sam's")."""
+    if not tables:
+        return (f"Got it — I've learned {whose} {name}. I have no pictures of the home yet; "
+                "I'll look for it in them as I take them.")  # fmt: skip
+    if not found:  # no picture showed it more surely than its look-alikes
+        mine = "yours" if whose == "your" else whose
+        return (f"Got it — I've learned {whose} {name}. I couldn't pick it out for sure in my "
+                f"{tables} pictures (things there look very like it), so when I'm unsure which "
+                f"one is {mine}, I'll ask.")  # fmt: skip
+    tail = ""
+    if tables < 400:
+        tail = f" I've looked at {tables} pictures so far — I'll keep learning it as I see more."
+    return f"Got it — I found {whose} {name} in {found} of my {tables} pictures.{tail}"
+
+
 def owner_phrase(owner: str, speaker: str) -> str:
     """ "your" when the owner is the speaker, else "Sam's"."""
     return "your" if owner.lower() == speaker.lower() else f"{owner}'s"

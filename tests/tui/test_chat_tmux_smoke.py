@@ -143,7 +143,7 @@ def test_real_chat_teach_and_fetch_in_tmux(tmp_path: Path) -> None:
 
         tmux.type("this is my sleeping pills")
         teach = tmux.wait_for(
-            r"Got it — I found your sleeping pills", timeout=600, where="chat",
+            r"Got it — I('ve learned| found) your sleeping pills", timeout=600, where="chat",
             after="this is my sleeping pills",
         )  # fmt: skip
         assert "pictures" in teach
