@@ -102,6 +102,18 @@ def personal_examples(
     )
 
 
+def surely_not(table, labels: np.ndarray, sources: np.ndarray, oid: int) -> np.ndarray:
+    """(N,) bool: the nodes that are surely not object `oid` — another object's, a person's
+    "that is none of mine", and the other proposals of the pictures where `oid` is labelled
+    (it is in one place at a time). An unlabelled node elsewhere may well be `oid`: propagation
+    labels only the appearances it is sure of, so as a wrong answer for `oid` it would teach
+    the grounder that its own object is not it."""
+    mine = labels == oid
+    seen = np.isin(table.image_ids, table.image_ids[mine])
+    none_of_mine = (labels < 0) & (sources == "corrected")
+    return ~mine & ((labels >= 0) | none_of_mine | seen)
+
+
 def examples_from_labels(
     memory,
     table,
@@ -130,6 +142,9 @@ def examples_from_labels(
     labelled = [
         r for r in range(len(table)) if labels[r] in objects and sources[r] in PERSONAL_SOURCES
     ]
+    not_it = {
+        oid: surely_not(table, labels, sources, oid) for oid in {int(labels[r]) for r in labelled}
+    }
     for r in labelled:
         oid = int(labels[r])
         src = str(sources[r])
@@ -137,7 +152,7 @@ def examples_from_labels(
         options = texts[oid]
         text = options[int(rng.integers(len(options)))]
         if len(idx) == 1:  # a view: the held object alone; add look-alike wrong answers
-            others = np.flatnonzero(labels != oid)
+            others = np.flatnonzero(not_it[oid])
             if len(others) == 0:
                 continue
             sims = emb[others] @ emb[r]
