@@ -327,9 +327,14 @@ class TeachError(PgaError):
 
 # -- propagation -----------------------------------------------------------------------------
 PASSES = 1  # propagation passes in the product; the paper repeats up to 3 (docs/learning.md)
+# Likely labels: above this quantile of an object's runner-up scores (a score something else
+# reaches in 5 % of the pictures), below the highest. On `kim` about 4 in 10 are right.
+LIKELY_QUANTILE = 0.95
 
 
-def calibrated_thresholds(emb, labels, fixed, initial, image_ids, config) -> np.ndarray:
+def calibrated_thresholds(
+    emb, labels, fixed, initial, image_ids, config, quantile: float = 1.0
+) -> np.ndarray:
     """Each taught object's propagation threshold from this memory's own scores (no truth):
     (K,) similarities, one per object index.
 
@@ -340,6 +345,8 @@ def calibrated_thresholds(emb, labels, fixed, initial, image_ids, config) -> np.
     tables); a node is taken for the object only if it beats that. Objects with look-alikes
     in the home get a high bar, the others a low one, so each keeps the coverage its
     look-alikes allow. An object seen in fewer than 4 such images gets `config.threshold`.
+    (`quantile` < 1: that quantile of the runner-ups instead of the highest, for the *likely*
+    labels of `propagate_labels`.)
 
     Before (all measured with `pga bench propagation`, docs/benchmarks.md): one threshold for
     every object, the (upper) median over the objects of each one's 95 % runner-up quantile —
@@ -371,7 +378,7 @@ def calibrated_thresholds(emb, labels, fixed, initial, image_ids, config) -> np.
         col = scores[order, u]
         second = [np.partition(col[a:b], -2)[-2] for a, b in pairs]
         if len(second) >= 4 and (seeds & (labels == u)).any():
-            bars[u] = float(np.max(second))
+            bars[u] = float(np.quantile(second, quantile))
     return bars
 
 
@@ -441,6 +448,10 @@ class Propagated:
     threshold: float  # the lowest threshold a node had to beat
     iterations: int
     thresholds: dict[int, float] = field(default_factory=dict)  # object id -> its threshold
+    # (N,) object id where a node is *likely* that object but not sure (-1 elsewhere, and on
+    # every labelled node): above the object's LIKELY_QUANTILE runner-up score, not above the
+    # highest; fine-tuning takes these with a small weight (`agent.personal`). Never stored.
+    likely: np.ndarray | None = None
 
 
 def propagation_embeddings(table, head: bool = True) -> np.ndarray:
@@ -498,26 +509,44 @@ def propagate_labels(
         emb = propagation_embeddings(table, head)
     emb = np.asarray(emb, dtype=np.float32)[active]
     args = (emb, labels, fixed, table.is_initial[active] & fixed)
+    image_ids = table.image_ids[active]
+    boxes = np.asarray(table.boxes, np.float64)[active]
+
+    def run(cfg):
+        result = propagate(*args, cfg)
+        new = one_per_image(result.labels, result.confidence, image_ids, fixed)
+        return result, drop_oversized(new, boxes, fixed)
+
+    likely_config = None
     if config is None:
         config = PropagationConfig()
         if calibrate:
-            bars = calibrated_thresholds(*args, table.image_ids[active], config)
-            config = replace(config, threshold=float(bars.min()),
-                             label_thresholds=tuple(float(b) for b in bars),
-                             max_iterations=passes)  # fmt: skip
-    result = propagate(*args, config)
-    new = one_per_image(result.labels, result.confidence, table.image_ids[active], fixed)
-    new = drop_oversized(new, np.asarray(table.boxes, np.float64)[active], fixed)
+            cut = {q: calibrated_thresholds(*args, image_ids, config, quantile=q)
+                   for q in (1.0, LIKELY_QUANTILE)}  # fmt: skip
+            likely_config, config = (
+                replace(config, threshold=float(cut[q].min()),
+                        label_thresholds=tuple(float(b) for b in cut[q]), max_iterations=passes)
+                for q in (LIKELY_QUANTILE, 1.0)
+            )  # fmt: skip
+    result, new = run(config)
     rows = np.flatnonzero(active)
     for k, r in enumerate(rows):
         if not fixed[k] and new[k] >= 0:
             out_l[r] = object_ids[int(new[k])]
             out_s[r] = "propagated"
             conf[r] = result.confidence[k]
+    likely = np.full(n, -1)
+    if likely_config is not None:
+        _, maybe = run(likely_config)
+        sure = {(int(i), int(u)) for i, u in zip(image_ids[new >= 0], new[new >= 0], strict=True)}
+        for k, r in enumerate(rows):
+            if not fixed[k] and new[k] < 0 and maybe[k] >= 0 and (
+                int(image_ids[k]), int(maybe[k])) not in sure:  # fmt: skip
+                likely[r] = object_ids[int(maybe[k])]
     bars = label_limits(config, len(object_ids))
     thresholds = {oid: float(bars[k]) for k, oid in enumerate(object_ids)}
     return Propagated(out_l, out_s, conf, float(config.threshold), int(result.iterations),
-                      thresholds)  # fmt: skip
+                      thresholds, likely)  # fmt: skip
 
 
 def run_propagation(

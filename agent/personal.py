@@ -31,6 +31,9 @@ ABSENT_SHARE = 0.5
 DISTIL_TABLES = 60  # home tables the generic answers are distilled on
 DISTIL_PER_TABLE = 3
 SOURCE_WEIGHT = {"taught": 3.0, "view": 1.5, "corrected": 3.0, "propagated": 1.0}
+# A node propagation found *likely* the object but not sure (`agent.learning.Propagated.likely`:
+# about half are a look-alike): a right answer worth this much.
+LIKELY_WEIGHT = 0.3
 GENERIC_NOUNS = (
     "bottle",
     "pill bottle",
@@ -95,11 +98,19 @@ def personal_examples(
 ) -> PersonalData:
     """Eq. 3 examples from O^K as the memory has it (and distillation examples when `generic`
     is given)."""
+    from agent.learning import learning_table, propagate_labels
+
     table = memory.node_table(encoder_id=encoder_id)
     emb = np.asarray(table.embeddings(), dtype=np.float32)
+    full = learning_table(memory, encoder_id)  # the same nodes, with the instance vectors
+    likely = propagate_labels(full).likely
+    if likely is not None:
+        by_id = dict(zip(full.ids.tolist(), likely.tolist(), strict=True))
+        likely = np.array([by_id.get(int(i), -1) for i in table.ids])
     return examples_from_labels(
-        memory, table, emb, table.labels, table.sources, text_encoder, rng, generic
-    )
+        memory, table, emb, table.labels, table.sources, text_encoder, rng, generic,
+        likely=likely,
+    )  # fmt: skip
 
 
 def surely_not(table, labels: np.ndarray, sources: np.ndarray, oid: int) -> np.ndarray:
@@ -124,10 +135,12 @@ def examples_from_labels(
     rng: np.random.Generator,
     generic=None,
     frames: dict | None = None,
+    likely: np.ndarray | None = None,
 ) -> PersonalData:
     """Eq. 3 examples from any labelling of the memory's nodes (`labels`: object id or -1 per
     node, `sources`: its label source) — the benchmark's rows (Direct, PassivePGA, PGA,
-    Supervised) differ only in these two arrays."""
+    Supervised) differ only in these two arrays — plus, with `likely` (object id or -1 per
+    node), the nodes propagation found likely an object, at LIKELY_WEIGHT."""
     from skills.ground import NOT_HERE, FrameInput, TrainExample
 
     frames = frames if frames is not None else frames_by_image(memory, table, emb)
@@ -167,12 +180,24 @@ def examples_from_labels(
         else:
             pending.append((frame, text, idx.index(r), SOURCE_WEIGHT[src]))
         counts[src] += 1
+    maybe = np.full(len(table), -1) if likely is None else np.asarray(likely)
+    maybe_rows = [r for r in np.flatnonzero(maybe >= 0) if maybe[r] in objects and labels[r] < 0]
+    for r in maybe_rows:
+        oid = int(maybe[r])
+        idx, frame = frames[int(table.image_ids[r])]
+        if len(idx) > 1:
+            options = texts[oid]
+            text = options[int(rng.integers(len(options)))]
+            pending.append((frame, text, idx.index(r), LIKELY_WEIGHT))
+    counts["likely"] = len(maybe_rows)
     # "Not here": home tables that surely do not show the object — none of its nodes, and
     # even their most similar node is less like it than on half the tables (propagation
     # misses appearances, so "no label" alone is not "not there").
     tables = [img for img in frames if len(frames[img][0]) > 1]
     for oid in objects:
         has = {int(table.image_ids[r]) for r in np.flatnonzero(labels == oid)}
+        if likely is not None:  # a table it is likely on is no "not here" either
+            has |= {int(table.image_ids[r]) for r in np.flatnonzero(likely == oid)}
         mine = np.flatnonzero(labels == oid)
         if len(mine) == 0:
             continue

@@ -24,6 +24,7 @@ from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -154,8 +155,9 @@ def evaluate(model, cases: Sequence[Case], text) -> dict[str, float]:
     return {k: round(100.0 * float(np.mean(v)), 1) for k, v in sorted(hits.items())}
 
 
-def row_labels(home, mem, table, row: str, propagate_cfg) -> tuple[np.ndarray, np.ndarray]:
-    """The labelling each row trains on (object id per node, source)."""
+def row_labels(home, mem, table, row: str, propagate_cfg) -> tuple[np.ndarray, np.ndarray, Any]:
+    """The labelling each row trains on (object id per node, source, and for the propagation
+    rows the likely labels — `agent.learning.Propagated.likely` — or None)."""
     from benchmarks.home import true_labels
 
     labels = np.where(np.isin(table.sources, ("taught", "view")), table.labels, -1)
@@ -163,17 +165,17 @@ def row_labels(home, mem, table, row: str, propagate_cfg) -> tuple[np.ndarray, n
     if row == "direct":
         keep = table.sources == "taught"
         keep &= table.is_initial
-        return np.where(keep, labels, -1), np.where(keep, "taught", "").astype(object)
+        return np.where(keep, labels, -1), np.where(keep, "taught", "").astype(object), None
     if row == "supervised":
         truth, _ = true_labels(home, table)
         remi = table.image_kinds == "reminiscence"
         labels = np.where(remi & (truth >= 0), truth, labels)
         sources = np.where(remi & (truth >= 0), "propagated", sources)
-        return labels, sources
+        return labels, sources, None
     from agent.learning import propagate_labels
 
     res = propagate_labels(table, None, propagate_cfg, views=row == "pga")
-    return res.labels, res.sources
+    return res.labels, res.sources, res.likely
 
 
 def propagation_accuracy(home, table, labels, sources) -> dict[str, float]:
@@ -191,11 +193,15 @@ def propagation_accuracy(home, table, labels, sources) -> dict[str, float]:
     }
 
 
-def train_row(mem, home, table, emb, frames, generic, text, labels, sources, cfg, seed: int):
+def train_row(
+    mem, home, table, emb, frames, generic, text, labels, sources, cfg, seed: int, likely=None
+):
     from agent.personal import examples_from_labels, train_personal
 
     rng = np.random.default_rng(seed)
-    data = examples_from_labels(mem, table, emb, labels, sources, text, rng, generic, frames)
+    data = examples_from_labels(
+        mem, table, emb, labels, sources, text, rng, generic, frames, likely=likely
+    )
     t0 = time.monotonic()
     model = train_personal(mem, generic, home.encoder_id, text, cfg, save=False, data=data)
     return model, time.monotonic() - t0
@@ -225,10 +231,11 @@ def run_household(home, args, generic, text, encoder) -> dict:
         frames = frames_by_image(mem, table, emb)
         out["rows"]["generic"] = {"eval": evaluate(generic, cases, text)}
         for row in ROWS[1:]:
-            labels, sources = row_labels(home, mem, table, row, None)
+            labels, sources, likely = row_labels(home, mem, table, row, None)
             model, secs = train_row(
-                mem, home, table, emb, frames, generic, text, labels, sources, cfg, args.seed
-            )
+                mem, home, table, emb, frames, generic, text, labels, sources, cfg, args.seed,
+                likely,
+            )  # fmt: skip
             out["rows"][row] = {
                 "eval": evaluate(model, cases, text),
                 "propagation": propagation_accuracy(home, table, labels, sources),
@@ -259,10 +266,11 @@ def curve(home, mem, table, emb, frames, generic, text, cases, cfg, args) -> dic
         )
         sub = _Sub(table, keep)
         sub_frames = _reindex_frames(sub, frames)
-        labels, sources = row_labels(home, mem, sub, "pga", None)
+        labels, sources, likely = row_labels(home, mem, sub, "pga", None)
         model, _ = train_row(
-            mem, home, sub, emb[keep], sub_frames, generic, text, labels, sources, cfg, args.seed
-        )
+            mem, home, sub, emb[keep], sub_frames, generic, text, labels, sources, cfg, args.seed,
+            likely,
+        )  # fmt: skip
         ev = evaluate(model, [c for c in cases if c.split != "absent"], text)
         out[n] = {k: v for k, v in ev.items() if "cue" not in k}
     return out
@@ -407,7 +415,7 @@ def main(argv: Sequence[str]) -> int:
                 cfg = PersonalTraining(epochs=args.epochs, max_seconds=args.max_seconds)
                 models = {}
                 for row in ("direct", "pga"):
-                    labels, sources = row_labels(home, mem, table, row, None)
+                    labels, sources, likely = row_labels(home, mem, table, row, None)
                     models[row], _ = train_row(
                         mem,
                         home,
@@ -420,6 +428,7 @@ def main(argv: Sequence[str]) -> int:
                         sources,
                         cfg,
                         args.seed,
+                        likely,
                     )
             per_house[house]["online"] = online(home, args, models, encoder, text)
     return report(per_house, args, argv, time.monotonic() - t0)

@@ -55,6 +55,13 @@ def test_look_alikes_beside_the_object_set_the_threshold(tmp_path) -> None:
     assert (truth[prop] == obj.id).sum() >= 13
     assert (truth[prop] != obj.id).sum() <= 2
     assert res.iterations <= PASSES
+    # The look-alikes that beat the runner-ups' 95 % quantile but not their highest are the
+    # *likely* ones (fine-tuning weighs them little); never a labelled node, never in a
+    # picture where the mug was found for sure.
+    likely = np.flatnonzero(res.likely == obj.id)
+    assert 1 <= len(likely) and (res.labels[likely] == -1).all()
+    sure_images = set(table.image_ids[prop].tolist())
+    assert not sure_images & set(table.image_ids[likely].tolist())
 
 
 def test_each_object_gets_the_highest_score_its_runner_ups_reach() -> None:
