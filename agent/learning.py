@@ -328,7 +328,8 @@ class TeachError(PgaError):
 # -- propagation -----------------------------------------------------------------------------
 PASSES = 1  # propagation passes in the product; the paper repeats up to 3 (docs/learning.md)
 # Likely labels: above this quantile of an object's runner-up scores (a score something else
-# reaches in 5 % of the pictures), below the highest. On `kim` about 4 in 10 are right.
+# reaches in 5 % of the pictures), below the highest: on `demo` and `kim` about 1 in 4 is
+# right, most of the others are look-alikes (`pga bench propagation`: *_likely_*).
 LIKELY_QUANTILE = 0.95
 
 

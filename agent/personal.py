@@ -32,7 +32,9 @@ DISTIL_TABLES = 60  # home tables the generic answers are distilled on
 DISTIL_PER_TABLE = 3
 SOURCE_WEIGHT = {"taught": 3.0, "view": 1.5, "corrected": 3.0, "propagated": 1.0}
 # A node propagation found *likely* the object but not sure (`agent.learning.Propagated.likely`:
-# about half are a look-alike): a right answer worth this much.
+# about 1 in 4 is right, most others are look-alikes): a right answer worth this much. It
+# teaches the kind of thing ("a white pill bottle"); on GraspMine-Sim it lifted PGA on every
+# split but absent-object rejection (docs/benchmarks.md, graspmine).
 LIKELY_WEIGHT = 0.3
 GENERIC_NOUNS = (
     "bottle",

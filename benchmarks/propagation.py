@@ -41,10 +41,22 @@ def score_home(
         fixed = table.fixed if views else (table.fixed & (table.sources != "view"))
         propagated = table.sources == "propagated"
         m = propagation_metrics(pred, truth, is_object, propagated, fixed)
+        likely = None
+        if calibrate and head and (passes or PASSES) == PASSES:
+            # the likely labels fine-tuning also takes (small weight; never stored): how good
+            from agent.learning import learning_table, propagate_labels
+
+            full = learning_table(mem, home.encoder_id)
+            likely = propagate_labels(full, views=views).likely
     out = {k: float(v) for k, v in m.flat().items()}
     out["propagated_nodes"] = int(propagated.sum())
     out["threshold"] = float(stats.threshold)
     out["seconds"] = round(seconds, 2)
+    if likely is not None:
+        maybe = likely >= 0
+        out["likely_n"] = int(maybe.sum())
+        out["likely_accuracy"] = float(np.mean(likely[maybe] == truth[maybe])) if maybe.any() else 0
+        out["likely_invalid_rate"] = float(np.mean(~is_object[maybe])) if maybe.any() else 0
     return out
 
 
@@ -200,7 +212,10 @@ def main(argv: Sequence[str]) -> int:
         "propagated labels. The paper reports 79.4 % accuracy and 0.07 % invalid for PGA, 64.5 % "
         "and 83.7 % for PassivePGA. pga_no_head: PGA on the stored embeddings without the "
         "instance head (`agent/head.py`) and without the instance encoder; pga_paper_passes: PGA "
-        "with the paper's up to 3 passes instead of the product's 1; pga (and passive) "
+        "with the paper's up to 3 passes instead of the product's 1; *_likely_*: the nodes "
+        "above an object's 95 % runner-up score but not above its highest (its threshold), "
+        "which fine-tuning also takes with a small weight and which are never stored as "
+        "labels (`agent.learning.propagate_labels`); pga (and passive) "
         "compare nodes through the head and the instance encoder together "
         "(`skills/encoders/instance.py`). sweep_*_best_accuracy: the best accuracy of PGA at "
         "any fixed threshold 0.30-0.95 with >= 20 propagated labels, in each space (truth "

@@ -59,7 +59,7 @@ def test_look_alikes_beside_the_object_set_the_threshold(tmp_path) -> None:
     # *likely* ones (fine-tuning weighs them little); never a labelled node, never in a
     # picture where the mug was found for sure.
     likely = np.flatnonzero(res.likely == obj.id)
-    assert 1 <= len(likely) and (res.labels[likely] == -1).all()
+    assert len(likely) >= 1 and (res.labels[likely] == -1).all()
     sure_images = set(table.image_ids[prop].tolist())
     assert not sure_images & set(table.image_ids[likely].tolist())
 
