@@ -395,9 +395,9 @@ def drop_oversized(labels, boxes, fixed) -> np.ndarray:
     The Reminiscence boxes of one object differ in size by perspective and pose: their
     diagonals stay within ~1.3 of the median (the table spans ~0.9-1.6 m from the camera); a
     second object beside the first makes the diagonal ~1.5-1.7 times as long. Judged on the
-    object's propagated nodes only (the views are close-ups, far bigger). On the `demo` and
-    `kim` homes this removes the 3 merged boxes among 433 propagated labels and no right one
-    (`pga bench propagation`).
+    object's propagated nodes only (the views are close-ups, far bigger). On the `demo` home
+    this removed the 2 merged boxes among its 369 propagated labels, on `kim` 1 of 204, and no
+    right label on either (`pga bench propagation`; the factor was checked on those homes).
     """
     out = np.array(labels, copy=True)
     diag = np.hypot(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])
@@ -515,8 +515,9 @@ def propagate_labels(
 
     def run(cfg):
         result = propagate(*args, cfg)
-        new = one_per_image(result.labels, result.confidence, image_ids, fixed)
-        return result, drop_oversized(new, boxes, fixed)
+        one = one_per_image(result.labels, result.confidence, image_ids, fixed)
+        new = drop_oversized(one, boxes, fixed)
+        return result, new, (one >= 0) & (new < 0)  # the last: dropped as merged boxes
 
     likely_config = None
     if config is None:
@@ -529,7 +530,7 @@ def propagate_labels(
                         label_thresholds=tuple(float(b) for b in cut[q]), max_iterations=passes)
                 for q in (LIKELY_QUANTILE, 1.0)
             )  # fmt: skip
-    result, new = run(config)
+    result, new, oversized = run(config)
     rows = np.flatnonzero(active)
     for k, r in enumerate(rows):
         if not fixed[k] and new[k] >= 0:
@@ -538,10 +539,10 @@ def propagate_labels(
             conf[r] = result.confidence[k]
     likely = np.full(n, -1)
     if likely_config is not None:
-        _, maybe = run(likely_config)
+        _, maybe, _ = run(likely_config)
         sure = {(int(i), int(u)) for i, u in zip(image_ids[new >= 0], new[new >= 0], strict=True)}
         for k, r in enumerate(rows):
-            if not fixed[k] and new[k] < 0 and maybe[k] >= 0 and (
+            if not fixed[k] and new[k] < 0 and not oversized[k] and maybe[k] >= 0 and (
                 int(image_ids[k]), int(maybe[k])) not in sure:  # fmt: skip
                 likely[r] = object_ids[int(maybe[k])]
     bars = label_limits(config, len(object_ids))

@@ -33,8 +33,9 @@ DISTIL_PER_TABLE = 3
 SOURCE_WEIGHT = {"taught": 3.0, "view": 1.5, "corrected": 3.0, "propagated": 1.0}
 # A node propagation found *likely* the object but not sure (`agent.learning.Propagated.likely`:
 # about 1 in 4 is right, most others are look-alikes): a right answer worth this much. It
-# teaches the kind of thing ("a white pill bottle"); on GraspMine-Sim it lifted PGA on every
-# split but absent-object rejection (docs/benchmarks.md, graspmine).
+# teaches the kind of thing ("a white pill bottle"); on GraspMine-Sim it lifted PGA on the
+# Het, Homog, Para and Cluttered splits and cost a little absent-object rejection and Generic
+# (docs/benchmarks.md, graspmine).
 LIKELY_WEIGHT = 0.3
 GENERIC_NOUNS = (
     "bottle",
@@ -183,23 +184,28 @@ def examples_from_labels(
             pending.append((frame, text, idx.index(r), SOURCE_WEIGHT[src]))
         counts[src] += 1
     maybe = np.full(len(table), -1) if likely is None else np.asarray(likely)
-    maybe_rows = [r for r in np.flatnonzero(maybe >= 0) if maybe[r] in objects and labels[r] < 0]
-    for r in maybe_rows:
+    labelled_in = {(int(table.image_ids[r]), int(labels[r])) for r in labelled}
+    counts["likely"] = 0
+    for r in np.flatnonzero(maybe >= 0):
         oid = int(maybe[r])
         idx, frame = frames[int(table.image_ids[r])]
-        if len(idx) > 1:
-            options = texts[oid]
-            text = options[int(rng.integers(len(options)))]
-            pending.append((frame, text, idx.index(r), LIKELY_WEIGHT))
-    counts["likely"] = len(maybe_rows)
+        # a table picture only; never a second right answer where the object is labelled
+        if oid not in objects or labels[r] >= 0 or len(idx) < 2:
+            continue
+        if (int(table.image_ids[r]), oid) in labelled_in:
+            continue
+        options = texts[oid]
+        pending.append((frame, options[int(rng.integers(len(options)))], idx.index(r),
+                        LIKELY_WEIGHT))  # fmt: skip
+        counts["likely"] += 1
     # "Not here": home tables that surely do not show the object — none of its nodes, and
     # even their most similar node is less like it than on half the tables (propagation
     # misses appearances, so "no label" alone is not "not there").
     tables = [img for img in frames if len(frames[img][0]) > 1]
     for oid in objects:
         has = {int(table.image_ids[r]) for r in np.flatnonzero(labels == oid)}
-        if likely is not None:  # a table it is likely on is no "not here" either
-            has |= {int(table.image_ids[r]) for r in np.flatnonzero(likely == oid)}
+        # a table it is likely on is no "not here" either
+        has |= {int(table.image_ids[r]) for r in np.flatnonzero(maybe == oid)}
         mine = np.flatnonzero(labels == oid)
         if len(mine) == 0:
             continue

@@ -69,11 +69,12 @@ def teach_summary(whose: str, name: str, found: int, tables: int) -> str:
     if not tables:
         return (f"Got it — I've learned {whose} {name}. I have no pictures of the home yet; "
                 "I'll look for it in them as I take them.")  # fmt: skip
-    if not found:  # no picture showed it more surely than its look-alikes
+    if not found:  # no picture showed it surely (look-alikes, or it is in none of them)
         mine = "yours" if whose == "your" else whose
-        return (f"Got it — I've learned {whose} {name}. I couldn't pick it out for sure in my "
-                f"{tables} pictures (things there look very like it), so when I'm unsure which "
-                f"one is {mine}, I'll ask.")  # fmt: skip
+        return (
+            f"Got it — I've learned {whose} {name}. I couldn't pick it out for sure in my "
+            f"{tables} pictures, so when I'm unsure which one is {mine}, I'll ask."
+        )
     tail = ""
     if tables < 400:
         tail = f" I've looked at {tables} pictures so far — I'll keep learning it as I see more."

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from benchmarks.cli import command_line
 
 def score_home(
     home, views: bool, threshold: float | None, head: bool = True, passes: int | None = None
-) -> dict[str, float]:
+) -> dict[str, Any]:
     from agent.learning import PASSES, run_propagation
     from benchmarks.home import true_labels
     from memory import Memory
@@ -41,6 +42,7 @@ def score_home(
         fixed = table.fixed if views else (table.fixed & (table.sources != "view"))
         propagated = table.sources == "propagated"
         m = propagation_metrics(pred, truth, is_object, propagated, fixed)
+        names = {o.id: o.name for o in mem.list_objects()}
         likely = None
         if calibrate and head and (passes or PASSES) == PASSES:
             # the likely labels fine-tuning also takes (small weight; never stored): how good
@@ -57,6 +59,19 @@ def score_home(
         out["likely_n"] = int(maybe.sum())
         out["likely_accuracy"] = float(np.mean(likely[maybe] == truth[maybe])) if maybe.any() else 0
         out["likely_invalid_rate"] = float(np.mean(~is_object[maybe])) if maybe.any() else 0
+    # per object (details only): its threshold, what it got, how often it is really there
+    out["objects"] = {
+        names.get(oid, str(oid)): {
+            "threshold": round(bar, 4),
+            "propagated": int((propagated & (pred == oid)).sum()),
+            "right": int((propagated & (pred == oid) & (truth == oid)).sum()),
+            "appearances": int(((truth == oid) & ~table.fixed).sum()),
+            **({"likely": int((likely == oid).sum()),
+                "likely_right": int(((likely == oid) & (truth == oid)).sum())}
+               if likely is not None else {}),
+        }
+        for oid, bar in stats.thresholds.items()
+    }  # fmt: skip
     return out
 
 
@@ -174,7 +189,8 @@ def main(argv: Sequence[str]) -> int:
     for name, m in (("pga", pga), ("passive", passive), ("pga_no_head", raw),
                     ("pga_paper_passes", paper)):  # fmt: skip
         for k, v in m.items():
-            metrics[f"{name}_{k}"] = round(v, 4) if isinstance(v, float) else v
+            if not isinstance(v, dict):  # the per-object rows go to the details only
+                metrics[f"{name}_{k}"] = round(v, 4) if isinstance(v, float) else v
     ref = scale.get("reference", {})
     if ref:
         metrics["scale_5000_reference_seconds"] = round(ref["reference_time_s"], 2)

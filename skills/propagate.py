@@ -64,7 +64,7 @@ _U32 = 2.0**-24  # float32 unit roundoff
 
 @dataclass(frozen=True)
 class PropagationConfig:
-    threshold: float = DEFAULT_THRESHOLD  # a node is labelled iff its best S exceeds this
+    threshold: float = DEFAULT_THRESHOLD  # a node is labelled only if its best S exceeds this
     # Optional per-label bars (label index -> similarity): a node whose best label is u is
     # labelled only if its S also exceeds label_thresholds[u]. The product's calibration gives
     # each object its own (`agent.learning.calibrated_thresholds`); the paper has one.
@@ -235,7 +235,7 @@ def propagate_reference(
                 n_u_w[u] += weight[k]  # N_u += 1
                 count[u] += 1
             scores = [s_u[u] / n_u_w[u] if count[u] else -math.inf for u in range(n_u)]
-            label, conf = _pick(scores, limits, cfg.score_tol)  # argmax if > threshold
+            label, conf = _pick(scores, limits, cfg.score_tol)  # argmax if > its limit
             if label != current[o]:
                 changed += 1
             current[o], confidence[o] = label, conf  # O^K gains (or loses) o

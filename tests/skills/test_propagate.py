@@ -145,6 +145,28 @@ def test_per_label_thresholds_agree_on_exact_ties_and_boundary_scores(seed: int)
                             chunk_rows=16))  # fmt: skip
 
 
+def test_per_label_bars_on_near_ties_below_float32_precision() -> None:
+    # Candidates whose scores for objects 0 and 1 differ by ~1e-8 .. 1e-6: more than score_tol,
+    # within float32's error. Object 0's bar is high, object 1's low, so which of the two
+    # wins decides whether the node is labelled at all: the vectorised float32 pass must send
+    # these rows to float64 even when its own winner is below its bar.
+    rng = np.random.default_rng(11)
+    dim = 64
+    a, b = _unit(rng.standard_normal(dim)), _unit(rng.standard_normal(dim))
+    b = _unit(b - (b @ a) * a)  # orthogonal seeds
+    mid = _unit(a + b).astype(np.float64)
+    side = (a.astype(np.float64) - b) / np.sqrt(2.0)
+    eps = rng.choice([-1.0, 1.0], 300) * 10.0 ** rng.uniform(-8.0, -6.0, 300)
+    cand = _unit(mid[None] + eps[:, None] * side[None])
+    e = np.concatenate([np.stack([a, b]), cand]).astype(np.float32)
+    labels, fixed, _ = _seeded(len(e), {0: 0, 1: 1})
+    ref, vec = _both(
+        e, labels, fixed, threshold=0.1, label_thresholds=(0.99, 0.3), max_iterations=1
+    )
+    _assert_same(ref, vec)
+    assert 0 < (ref.labels[2:] == 1).sum() < len(cand)  # both sides of the tie occur
+
+
 def test_a_label_bar_rejects_its_own_candidates_only() -> None:
     # Seeds of objects 0 (0°) and 1 (90°); candidates at 10° (to object 0, S = cos 10°) and
     # 80° (to object 1, S = cos 10°). A bar of 0.99 on object 0 leaves its candidate
