@@ -13,6 +13,7 @@ import argparse
 import collections
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -22,7 +23,24 @@ from benchmarks.common import iou, progress, spread
 
 LIFT_SUCCESS = 0.10  # [m] the issue's criterion
 HOLD_TIME = 2.0  # [s] held this long after the lift
-MATCH_IOU = 0.3  # a proposal with at least this IoU with the target's true box is "its" proposal
+# The target's proposal: among the proposals that overlap the target more than any other
+# object's true box, the one with the highest IoU, if it reaches this. (Before 2026-12-14 any
+# proposal at IoU >= 0.3 could be taken, even another object's exact box that the target
+# overlapped: a toothbrush lying against a glasses case was "picked" as the glasses case.)
+MATCH_IOU = 0.3
+
+
+def own_proposal(props, truth: list[dict], name: str) -> tuple[float, Any]:
+    """(IoU, proposal) of the target `name`'s proposal (see MATCH_IOU; the caller checks the
+    IoU against it); (0.0, None) when no proposal overlaps it more than another object."""
+    boxed = [o for o in truth if "box" in o]
+    target = next(o for o in boxed if o["name"] == name)
+    scored = [
+        (iou(p.box, target["box"]), p)
+        for p in props
+        if max(boxed, key=lambda o, b=p.box: iou(b, o["box"]))["name"] == name
+    ]
+    return max(scored, key=lambda t: t[0], default=(0.0, None))
 
 
 def _hold(robot, seconds: float) -> None:
@@ -79,8 +97,7 @@ def main(argv: Sequence[str]) -> int:
                 )
                 record = {"household": house, "kind": kind, "seed": seed - 1,
                           "object": target["name"], "category": cat}  # fmt: skip
-                scored = [(iou(p.box, target["box"]), p) for p in props]
-                best_iou, prop = max(scored, key=lambda t: t[0], default=(0.0, None))
+                best_iou, prop = own_proposal(props, list(truth.values()), target["name"])
                 if prop is None or best_iou < MATCH_IOU:
                     record |= {"success": False, "reason": "not_detected"}
                     outcomes.append(record)
@@ -138,7 +155,8 @@ def main(argv: Sequence[str]) -> int:
     notes = (
         "Success = the object rose >= 10 cm and is still held 2 s later (sim truth, scoring "
         "only); the pick itself sees only the camera frame's proposal. `not_detected`: no "
-        f"proposal overlapped the target's true box (IoU >= {MATCH_IOU}). Wall time is in `--fast` "
+        f"proposal overlapped the target's true box (IoU >= {MATCH_IOU}) more than any other "
+        "object's. Wall time is in `--fast` "
         "mode (physics as fast as the CPU allows); sim time is what the arm takes.\n\n"
         "| category | picks | success |\n|---|---|---|\n" + table
     )
