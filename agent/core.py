@@ -451,6 +451,7 @@ class Agent:
             self.text,
             cfg,
             progress=lambda f, m: say(f, m),
+            likely=stats.likely,
         )
         self.bus.publish(MemoryChanged("model", turn=self.turn))
         return stats.propagated

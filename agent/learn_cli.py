@@ -139,8 +139,9 @@ def _teach(args: argparse.Namespace) -> int:
             print(f"found it in {found} places among my {tables} pictures")
             mem.advance_teach(result.teach_id, "propagated")
             train_personal(
-                mem, load_generic(), encoder.encoder_id, shared_text_encoder(), progress=_bar
-            )
+                mem, load_generic(), encoder.encoder_id, shared_text_encoder(), progress=_bar,
+                likely=stats.likely,
+            )  # fmt: skip
             mem.advance_teach(result.teach_id, "finetuned")
         mem.advance_teach(result.teach_id, "done")
     print(f"ready in {time.monotonic() - t0:.0f} s")
@@ -197,7 +198,8 @@ def _train_personal(args: argparse.Namespace) -> int:
             f"{stats.iterations} iterations"
         )
         model = train_personal(
-            mem, load_generic(), encoder.encoder_id, shared_text_encoder(), progress=_bar
-        )
+            mem, load_generic(), encoder.encoder_id, shared_text_encoder(), progress=_bar,
+            likely=stats.likely,
+        )  # fmt: skip
     print(f"personal model trained on {model.meta.get('examples')} examples")
     return 0

@@ -437,6 +437,7 @@ class PropagationStats:
     seconds: float
     threshold: float = float("nan")  # the lowest of the objects' thresholds
     thresholds: dict[int, float] = field(default_factory=dict)  # object id -> its threshold
+    likely: dict[int, int] = field(default_factory=dict)  # node id -> object (`Propagated`)
 
 
 @dataclass
@@ -570,7 +571,15 @@ def run_propagation(
         memory.set_labels(table.ids[prop], res.labels[prop], "propagated", res.confidence[prop])
     objects = sorted({int(v) for v in table.labels[table.fixed] if v >= 0})
     counts = {oid: int(((res.labels == oid) & prop).sum()) for oid in objects}
+    likely = {} if res.likely is None else likely_by_node(table.ids, res.likely)
     seconds = time.monotonic() - t0
     return PropagationStats(
-        len(objects), len(table), counts, res.iterations, seconds, res.threshold, res.thresholds
-    )
+        len(objects), len(table), counts, res.iterations, seconds, res.threshold, res.thresholds,
+        likely,
+    )  # fmt: skip
+
+
+def likely_by_node(node_ids: np.ndarray, likely: np.ndarray) -> dict[int, int]:
+    """{node id: object id} of a `Propagated.likely` array over a table with these node ids."""
+    rows = np.flatnonzero(likely >= 0)
+    return dict(zip(node_ids[rows].tolist(), likely[rows].tolist(), strict=True))

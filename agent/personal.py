@@ -97,22 +97,27 @@ class PersonalData:
 
 
 def personal_examples(
-    memory, encoder_id: str, text_encoder, rng: np.random.Generator, generic=None
+    memory,
+    encoder_id: str,
+    text_encoder,
+    rng: np.random.Generator,
+    generic=None,
+    likely: dict[int, int] | None = None,
 ) -> PersonalData:
     """Eq. 3 examples from O^K as the memory has it (and distillation examples when `generic`
-    is given)."""
-    from agent.learning import learning_table, propagate_labels
+    is given). `likely`: {node id: object id}, the likely labels of the propagation that wrote
+    the memory's labels (`PropagationStats.likely`); without it they are worked out again."""
+    from agent.learning import learning_table, likely_by_node, propagate_labels
 
     table = memory.node_table(encoder_id=encoder_id)
     emb = np.asarray(table.embeddings(), dtype=np.float32)
-    full = learning_table(memory, encoder_id)  # the same nodes, with the instance vectors
-    likely = propagate_labels(full).likely
-    if likely is not None:
-        by_id = dict(zip(full.ids.tolist(), likely.tolist(), strict=True))
-        likely = np.array([by_id.get(int(i), -1) for i in table.ids])
+    if likely is None:
+        full = learning_table(memory, encoder_id)  # the same nodes, with the instance vectors
+        found = propagate_labels(full).likely
+        likely = {} if found is None else likely_by_node(full.ids, found)
     return examples_from_labels(
         memory, table, emb, table.labels, table.sources, text_encoder, rng, generic,
-        likely=likely,
+        likely=np.array([likely.get(int(i), -1) for i in table.ids], dtype=np.int64),
     )  # fmt: skip
 
 
@@ -285,8 +290,10 @@ def train_personal(
     progress: Progress | None = None,
     save: bool = True,
     data: PersonalData | None = None,
+    likely: dict[int, int] | None = None,
 ):
-    """Fine-tune a copy of the generic grounder on O^K; store it in memory; return it."""
+    """Fine-tune a copy of the generic grounder on O^K; store it in memory; return it.
+    `likely`: as for `personal_examples` (pass the propagation's, not to propagate twice)."""
     from skills.ground import TrainConfig
 
     cfg = cfg or PersonalTraining()
@@ -294,7 +301,7 @@ def train_personal(
     t0 = time.monotonic()
     rng = np.random.default_rng(cfg.seed)
     if data is None:
-        data = personal_examples(memory, encoder_id, text_encoder, rng, generic=generic)
+        data = personal_examples(memory, encoder_id, text_encoder, rng, generic, likely)
     tuned = generic.copy()
     if not [e for e in data.examples if e.group == "personal"]:
         raise ValueError("nothing personal to learn yet: teach an object first")

@@ -44,12 +44,8 @@ def score_home(
         m = propagation_metrics(pred, truth, is_object, propagated, fixed)
         names = {o.id: o.name for o in mem.list_objects()}
         likely = None
-        if calibrate and head and (passes or PASSES) == PASSES:
-            # the likely labels fine-tuning also takes (small weight; never stored): how good
-            from agent.learning import learning_table, propagate_labels
-
-            full = learning_table(mem, home.encoder_id)
-            likely = propagate_labels(full, views=views).likely
+        if calibrate:  # the likely labels fine-tuning also takes (small weight; never stored)
+            likely = np.array([stats.likely.get(int(i), -1) for i in table.ids])
     out = {k: float(v) for k, v in m.flat().items()}
     out["propagated_nodes"] = int(propagated.sum())
     out["threshold"] = float(stats.threshold)
