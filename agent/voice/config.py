@@ -36,7 +36,15 @@ class RecognizerConfig:
     fallback_lm: bool = True  # decode rejected speech with the general LM, to show what was heard
     dither: bool = True  # espeak and digital silence have exact zeros; dither keeps log(0) out
     teachable: bool = True  # teach forms also take agent.voice.names.TEACHABLE_NAMES
-    # extra pocketsphinx Decoder options, e.g. (("beam", 1e-60),)
+    # The FSG search's three pruning beams (frame, phone, word exit), all the same. The stock
+    # word-exit beam (7e-29) is far tighter than the frame beam (1e-48): pocketsphinx's own
+    # alignment defaults were separated from them for that reason (cmusphinx/pocketsphinx
+    # PR 464: "asymmetric word vs frame beams ... could produce empty or broken word
+    # segments"). On held-out utterances (seed 7, 120) one beam of 1e-60 took "heard right"
+    # from 87.5 % to 88.3 % clean and 68.3 % to 71.7 % at 10 dB SNR (p90 decode 157 -> 191 ms);
+    # 1e-48 and 1e-70 did no better (docs/voice.md, "Decoding").
+    beam: float = 1e-60
+    # extra pocketsphinx Decoder options, e.g. (("maxhmmpf", -1),)
     decoder_options: tuple[tuple[str, float | int | bool | str], ...] = ()
 
     def __post_init__(self) -> None:
@@ -44,6 +52,8 @@ class RecognizerConfig:
             raise ValueError(f"min_confidence must be in [0, 1], not {self.min_confidence}")
         if self.score_slope <= 0:
             raise ValueError("score_slope must be positive")
+        if not 0.0 < self.beam < 1.0:
+            raise ValueError(f"beam must be in (0, 1), not {self.beam}")
         if self.cmn not in ("batch", "live", "none"):
             raise ValueError(f"cmn must be batch, live or none, not {self.cmn!r}")
 

@@ -150,6 +150,9 @@ class Recognizer:
             dither=self.config.dither,
             cmn=self.config.cmn,
             bestpath=self.config.bestpath,
+            beam=self.config.beam,
+            pbeam=self.config.beam,
+            wbeam=self.config.beam,
             loglevel="FATAL",  # "final result does not match the grammar": handled below
             **dict(self.config.decoder_options),
         )
