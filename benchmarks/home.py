@@ -32,8 +32,9 @@ TEACH_SEED = 90_000  # tables used while teaching, far from Reminiscence / test 
 MATCH_IOU = 0.5  # a node shows a sim object when its box overlaps the true box this much
 TEACH_ATTEMPTS = 3  # a teach that fails (the object slipped) is rolled back and shown again
 # Part of the cache key: bump it when what a home holds changes with the code (v2: the
-# proposals merge the halves of one plateau, and the sim node clears the show spot, 2026-12-14).
-HOME_VERSION = "v2"
+# proposals merge the halves of one plateau, and the sim node clears the show spot, 2026-12-14;
+# v3: a small fragment that rises above its neighbour is not a part of it, 2026-12-14).
+HOME_VERSION = "v3"
 
 
 @dataclass

@@ -73,6 +73,11 @@ WALL_RANGE = 0.003  # [m] a cell whose 3x3 neighbourhood spans more height is on
 WALL_PASSES = 3  # wall cells join a neighbouring segment over this many 1-cell growth steps
 MERGE_REACH = 2  # [cells] fragments this close count as touching (edge dropout leaves holes)
 MIN_PART_AREA = 0.0008  # [m^2] smaller top-down fragments are parts (8 cm^2: a mug handle)
+PART_RISE = 0.02  # [m] ... unless their top rises this much above the neighbour's: a handle
+# is below its mug's rim, but a tube standing against a mug (its top ~7 cm^2) is not a part of
+# it. Chosen on other tables than the benchmark's (seed 3, 90 cluttered + 90 heterogeneous):
+# cluttered recall 84.6 -> 88.0 %, heterogeneous unchanged; 1 cm found 3 more but split
+# more objects in two (heterogeneous precision 97.7 -> 96.4 %), 3 and 4.5 cm found fewer.
 ENCLOSED_FRAC = 0.5  # a fragment sharing more than this of its outline with one neighbour is
 #                      part of it (a cap inside a bottle's shoulder)
 MAX_FRAGMENT_AREA = 0.004  # [m^2] a segment up to 40 cm^2 (a phone is ~100) may be a part
@@ -109,6 +114,7 @@ class ProposalConfig:
     split_step: float = SPLIT_STEP
     wall_range: float = WALL_RANGE
     min_part_area: float = MIN_PART_AREA
+    part_rise: float = PART_RISE
     enclosed_frac: float = ENCLOSED_FRAC
     max_fragment_area: float = MAX_FRAGMENT_AREA
     convex_union: float = CONVEX_UNION
@@ -480,7 +486,8 @@ def _segment_top_down(
     neighbouring segment closest in height. Fragments that are small or mostly enclosed by one
     neighbour (a bottle's cap inside its shoulder, a ball's steep rim, a mug's handle, even
     when a depth step cut it off in the image) are merged into the neighbour they share the
-    most edge with.
+    most edge with — a small one only when it does not rise `part_rise` above that neighbour
+    (a tube standing against a mug is an object of its own).
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -585,14 +592,17 @@ def _merge_fragments(
         best_cnt[ps[o]] = cnt[o]
         best_dst[ps[o]] = pt[o]
         area = np.bincount(seg, minlength=nseg)
+        cs = cellseg[flat_cells]
+        cell_top = top[top_node[flat_cells]]
+        seg_top = _median_by(cs, cell_top, nseg)
+        rises = seg_top - seg_top[np.maximum(best_dst, 0)] > cfg.part_rise
+        enclosed = best_cnt > cfg.enclosed_frac * np.maximum(perim, 1)
         want = (best_dst >= 0) & (area > 0)
-        want &= (area < min_nodes) | (best_cnt > cfg.enclosed_frac * np.maximum(perim, 1))
+        want &= ((area < min_nodes) & ~rises) | enclosed
         # A fragment that makes its neighbour whole: together nearly convex, seen from above
         # (a remote's button panel, a wallet's flap, a toothbrush's head).
         frag = (best_dst >= 0) & ~want & (area > 0) & (area < max_frag)
-        frag &= area <= area[np.maximum(best_dst, 0)]
-        cs = cellseg[flat_cells]
-        cell_top = top[top_node[flat_cells]]
+        frag &= (area <= area[np.maximum(best_dst, 0)]) & ~rises
         for s_ in np.flatnonzero(frag):
             t_ = int(best_dst[s_])
             key = (int(s_), t_, int(area[s_]), int(area[t_]))
@@ -616,6 +626,18 @@ def _merge_fragments(
         remap = np.arange(nseg)
         remap[chosen] = best_dst[chosen]
         seg = remap[seg]
+
+
+def _median_by(groups: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """The median of `values` per group id in [0, n) (NaN for a group without values)."""
+    out = np.full(n, np.nan)
+    order = np.argsort(groups, kind="stable")
+    g, v = groups[order], values[order]
+    starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
+    for a, b in zip(starts, np.r_[starts[1:], len(g)], strict=True):
+        if g[a] >= 0:
+            out[g[a]] = float(np.median(v[a:b]))
+    return out
 
 
 def _seamless(

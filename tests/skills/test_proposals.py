@@ -323,3 +323,47 @@ def test_convexity_is_measured_in_cells_at_any_turn() -> None:
         assert _solidity(cells(strip(angle, 0.017)), cols) >= CONVEX_UNION, angle
     two_cans = cells(disc(0.9, 0.9, 0.033) + disc(0.966, 0.9, 0.033))
     assert _solidity(two_cans, cols) < CONVEX_UNION
+
+
+def test_a_tube_standing_against_a_mug_is_its_own_proposal() -> None:
+    # A standing tube's top is smaller than a mug's handle (a few cm^2), so as a "small
+    # fragment" it was merged into the mug or the sponge it touched; it rises several cm
+    # above them, which a handle never does (`PART_RISE`). Layouts of two grasp-benchmark
+    # tables (kim, cluttered, seeds 41 and 49) moved about the table; the pill bottle beside
+    # them must keep its cap.
+    import math
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    pytest.importorskip("mujoco")
+
+    from world.household import load_household
+    from world.scene import CameraConfig, Scene, SceneConfig
+
+    def quat(yaw: float) -> tuple[float, float, float, float]:
+        return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+
+    household = load_household(HOUSEHOLD)
+    tube, bottle = "cosmetics_tube_02", "pill_bottle_03"
+    layouts = [("mug_05", 2.93, (0.046, 0.033)), ("sponge_01", -0.49, (0.071, 0.010))]
+    cfg = SceneConfig(camera=CameraConfig(depth_noise=True))
+    found, without_rule = [], []
+    with Scene(household.instances, cfg) as scene:
+        for k, ((other, yaw, (dx, dy)), (x, y)) in enumerate(
+            (layout, at) for layout in layouts for at in [(0.38, 0.11), (0.30, -0.10), (0.26, 0.14)]
+        ):
+            scene.reset()
+            scene.set_object_pose(other, (x, y, 0.0), quat(yaw))
+            scene.set_object_pose(tube, (x + dx, y + dy, 0.0), quat(-0.7))
+            scene.set_object_pose(bottle, (x - 0.14, y, 0.0))
+            scene.step(0.5)
+            frame = scene.render(np.random.default_rng(k))
+            boxes, _ = visible_boxes(scene.segmentation(), scene.object_names)
+            want = {n: boxes[n] for n in (tube, other, bottle)}
+            found.append(len(match(propose(frame).boxes, want, IOU)))
+            old = ProposalConfig(part_rise=np.inf)  # the rule off: the tube is a "part"
+            without_rule.append(len(match(propose(frame, old).boxes, want, IOU)))
+    # Never worse, and better on several layouts. (Where the tube is mostly hidden behind
+    # the mug its visible top still comes apart in pieces: not every layout is solved.)
+    assert all(a >= b for a, b in zip(found, without_rule, strict=True)), (found, without_rule)
+    assert sum(a > b for a, b in zip(found, without_rule, strict=True)) >= 2, (found, without_rule)
+    assert sum(n == 3 for n in found) >= 4, found
