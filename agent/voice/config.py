@@ -42,7 +42,7 @@ class RecognizerConfig:
     # PR 464: "asymmetric word vs frame beams ... could produce empty or broken word
     # segments"). On held-out utterances (seed 7, 120) one beam of 1e-60 took "heard right"
     # from 87.5 % to 88.3 % clean and 68.3 % to 71.7 % at 10 dB SNR (p90 decode 157 -> 191 ms);
-    # 1e-48 and 1e-70 did no better (docs/voice.md, "Decoding").
+    # 1e-48 and 1e-70 did no better (docs/voice.md, "Beams").
     beam: float = 1e-60
     # extra pocketsphinx Decoder options, e.g. (("maxhmmpf", -1),)
     decoder_options: tuple[tuple[str, float | int | bool | str], ...] = ()
