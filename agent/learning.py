@@ -337,7 +337,7 @@ def calibrated_thresholds(
     emb, labels, fixed, initial, image_ids, config, quantile: float = 1.0
 ) -> np.ndarray:
     """Each taught object's propagation threshold from this memory's own scores (no truth):
-    (K,) similarities, one per object index.
+    (K,) similarities, one per object index (`bars_at` of `runner_up_scores`).
 
     An object appears at most once in an image, so in every image with two or more
     proposals the *runner-up* — the second most similar node to a taught object — is surely
@@ -357,11 +357,17 @@ def calibrated_thresholds(
     the first version cut the per-image *best* scores with Otsu's method, which split "same kind
     of thing" from "nothing like it" and let every look-alike in.
     """
+    return bars_at(runner_up_scores(emb, labels, fixed, initial, image_ids, config), config,
+                   quantile)  # fmt: skip
+
+
+def runner_up_scores(emb, labels, fixed, initial, image_ids, config) -> list[np.ndarray | None]:
+    """Per object index: its runner-up score in each image with two or more proposals (see
+    `calibrated_thresholds`), or None where it has too few (< 4) such images or no seed."""
     seeds = fixed & (labels >= 0)
     k = int(labels[seeds].max()) + 1 if seeds.any() else 0
-    bars = np.full(k, float(config.threshold))
     if k == 0:
-        return bars
+        return []
     w = np.where(initial, config.taught_weight, 1.0)
     proto = np.zeros((k, emb.shape[1]))
     for u in range(k):
@@ -375,12 +381,22 @@ def calibrated_thresholds(
     starts = np.flatnonzero(np.r_[True, imgs[1:] != imgs[:-1]])
     ends = np.r_[starts[1:], len(imgs)]
     pairs = [(a, b) for a, b in zip(starts, ends, strict=True) if b - a >= 2]
+    out: list[np.ndarray | None] = []
     for u in range(k):
         col = scores[order, u]
-        second = [np.partition(col[a:b], -2)[-2] for a, b in pairs]
-        if len(second) >= 4 and (seeds & (labels == u)).any():
-            bars[u] = float(np.quantile(second, quantile))
-    return bars
+        second = np.array([np.partition(col[a:b], -2)[-2] for a, b in pairs])
+        out.append(second if len(second) >= 4 and (seeds & (labels == u)).any() else None)
+    return out
+
+
+def bars_at(runner_ups: list[np.ndarray | None], config, quantile: float = 1.0) -> np.ndarray:
+    """(K,) thresholds: the `quantile` of each object's runner-up scores; `config.threshold`
+    for an object without enough of them."""
+    return np.array(
+        [float(config.threshold) if r is None else float(np.quantile(r, quantile))
+         for r in runner_ups],
+        dtype=np.float64,
+    )  # fmt: skip
 
 
 OVERSIZE = 1.4  # a box this many times the object's median box diagonal is two objects
@@ -524,8 +540,8 @@ def propagate_labels(
     if config is None:
         config = PropagationConfig()
         if calibrate:
-            cut = {q: calibrated_thresholds(*args, image_ids, config, quantile=q)
-                   for q in (1.0, LIKELY_QUANTILE)}  # fmt: skip
+            ups = runner_up_scores(*args, image_ids, config)  # once, for both cuts
+            cut = {q: bars_at(ups, config, q) for q in (1.0, LIKELY_QUANTILE)}
             likely_config, config = (
                 replace(config, threshold=float(cut[q].min()),
                         label_thresholds=tuple(float(b) for b in cut[q]), max_iterations=passes)

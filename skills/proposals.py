@@ -631,12 +631,9 @@ def _merge_fragments(
 def _median_by(groups: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     """The median of `values` per group id in [0, n) (NaN for a group without values)."""
     out = np.full(n, np.nan)
-    order = np.argsort(groups, kind="stable")
-    g, v = groups[order], values[order]
-    starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
-    for a, b in zip(starts, np.r_[starts[1:], len(g)], strict=True):
-        if g[a] >= 0:
-            out[g[a]] = float(np.median(v[a:b]))
+    for rows in _groups_of(groups):
+        if groups[rows[0]] >= 0:
+            out[groups[rows[0]]] = float(np.median(values[rows]))
     return out
 
 
