@@ -164,7 +164,10 @@ class Agent:
         fault, stop it and bring the arm home first. Returns what was done (for the person)."""
         from skills.robot import RobotUnavailable
 
-        if self.robot_lost is not None or not getattr(self.robot, "alive", True):
+        # The client's liveliness is the truth: it is set before the listeners run, so just
+        # after the node came back `robot_lost` may still be set for a moment (the callback
+        # that clears it has not run yet) — that is no reason to refuse the turn.
+        if not getattr(self.robot, "alive", self.robot_lost is None):
             raise RobotUnavailable(
                 "I've lost contact with the robot — is it switched on? I'll carry on when it's back"
             )

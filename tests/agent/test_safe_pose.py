@@ -98,3 +98,23 @@ def test_a_node_that_is_back_but_slow_to_answer_gets_a_moment(monkeypatch) -> No
     with pytest.raises(RobotUnavailable):
         Agent.ensure_robot(agent)  # type: ignore[arg-type]
     assert agent._needs_recovery is True
+
+
+def test_a_robot_that_is_back_is_used_before_the_back_callback_ran() -> None:
+    """The client marks the node alive before it calls the agent's listener: a turn in
+    between must not be told the robot is lost (a race the fault tests hit 1 run in 3)."""
+    from skills.robot import RobotUnavailable
+
+    agent = SimpleNamespace(robot=SimpleNamespace(alive=True), robot_lost="stopped answering",
+                            _needs_recovery=True, safe_pose=lambda: None)  # fmt: skip
+    assert Agent.ensure_robot(agent) is None  # type: ignore[arg-type]
+    assert agent._needs_recovery is False
+    agent.robot.alive = False  # gone: refused, whatever the flag says
+    agent.robot_lost = None
+    with pytest.raises(RobotUnavailable):
+        Agent.ensure_robot(agent)  # type: ignore[arg-type]
+    # a robot without a liveliness view: the agent's own flag decides
+    agent.robot = SimpleNamespace()
+    agent.robot_lost = "stopped answering"
+    with pytest.raises(RobotUnavailable):
+        Agent.ensure_robot(agent)  # type: ignore[arg-type]
