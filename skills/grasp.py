@@ -79,7 +79,8 @@ CLEAR_AWAY = 0.12  # [m] ... and this far from the object it was in the way of
 CLEAR_STEP = 0.02  # [m] grid of the places looked at for it
 CLEAR_KEEP_OUT = 0.12  # [m] ... which keep this far from the show spot and the handover tray
 MAX_CLEAR_SPOTS = 4  # places tried (reach) before the neighbour is left where it is
-MAX_CLEARINGS = 2  # neighbours moved out of the way per pick (one on each side)
+MAX_CLEARINGS = 3  # neighbours moved out of the way per pick, theirs included ...
+MAX_CLEAR_DEPTH = 1  # ... where a neighbour's own pick may first move one of its neighbours
 FREE_CELL = 0.01  # [m] the table is looked at in cells this size for free places ...
 FREE_MIN_POINTS = 5  # ... seen when they hold this many points ...
 FREE_MAX_HEIGHT = 0.003  # [m] ... and bare when the points' mean height is under this
@@ -552,6 +553,7 @@ class Grasper:
         self.handover = tuple(desc["handover_spot"])
         self.home = np.asarray(desc.get("home", self.kin.home), dtype=float)
         self._rng = np.random.default_rng(0)
+        self._clearings = 0  # neighbours this pick may still move out of the way (`pick`)
 
     # -- motion helpers ----------------------------------------------------------------------
     def _q(self) -> np.ndarray:
@@ -610,7 +612,8 @@ class Grasper:
         # same pick, whatever was picked before, so a failure can be replayed. (A neighbour
         # moved out of the way is picked with `_pick`, on the pick's own random state.)
         self._rng = np.random.default_rng(0)
-        return self._pick(points, scene, verify_frame, retries, progress, clear_way)
+        self._clearings = MAX_CLEARINGS if clear_way else 0
+        return self._pick(points, scene, verify_frame, retries, progress)
 
     def _pick(
         self,
@@ -619,8 +622,13 @@ class Grasper:
         verify_frame: Callable[[], P.RGBDFrame] | None,
         retries: int,
         progress: ProgressFn | None,
-        clear_way: bool,
+        depth: int = 0,
+        keep: tuple[tuple[float, float], ...] = (),
     ) -> PickResult:
+        """`pick`, of the object or (`depth` > 0) of a neighbour in its way: then the pick is
+        not verified with the camera (the gripper's word is enough to carry it aside; a
+        neighbour seen merged with another is half lifted), and may clear its own way without
+        moving the objects at `keep` (the ones it is being moved for)."""
         say = progress or (lambda _m: None)
         geom = ObjectGeometry.from_points(points, self.table_z)
         obstacles = obstacle_points(scene, points, self.table_z) if scene is not None else None
@@ -628,7 +636,6 @@ class Grasper:
         failures: list[str] = []
         failed: list[GraspPlan] = []
         attempts = 0
-        clearings = MAX_CLEARINGS if clear_way else 0
         while attempts <= retries:
             unseen = unseen_by(view, obstacles) if view is not None else None
             plans = plan_grasps(geom, self.table_z, obstacles, unseen)
@@ -652,17 +659,24 @@ class Grasper:
             )
             if plan is None:
                 break
-            if clearings and plan.cost >= BLOCKED_COST and view is not None and not attempts:
-                clearings -= 1
-                cleared = self.clear_the_way(plan, geom, view, say)
+            if (
+                self._clearings > 0
+                and depth <= MAX_CLEAR_DEPTH
+                and plan.cost >= BLOCKED_COST
+                and view is not None
+                and not attempts
+            ):
+                self._clearings -= 1
+                cleared = self.clear_the_way(plan, geom, view, say, depth, keep)
                 if cleared is not None:
                     points, view, geom = cleared
                     obstacles = obstacle_points(view, points, self.table_z)
                     continue
             attempts += 1
-            say(f"grasp attempt {attempts}: {plan.kind}, {plan.width * 100:.1f} cm wide")
+            if not depth:  # a neighbour's pick only says that it moves something
+                say(f"grasp attempt {attempts}: {plan.kind}, {plan.width * 100:.1f} cm wide")
             try:
-                return self._try(plan, geom, verify_frame, attempts)
+                return self._try(plan, geom, verify_frame, attempts, verify=depth == 0)
             except GraspError as exc:
                 failures.append(str(exc))
                 log.info("grasp attempt %d failed: %s", attempts, exc)
@@ -683,22 +697,33 @@ class Grasper:
         raise GraspError("failed", f"the grasp failed {attempts} times: " + "; ".join(failures))
 
     def clear_the_way(
-        self, plan: GraspPlan, geom: ObjectGeometry, scene: P.RGBDFrame, say: ProgressFn
+        self,
+        plan: GraspPlan,
+        geom: ObjectGeometry,
+        scene: P.RGBDFrame,
+        say: ProgressFn,
+        depth: int = 0,
+        keep: tuple[tuple[float, float], ...] = (),
     ) -> tuple[np.ndarray, P.RGBDFrame, ObjectGeometry] | None:
         """Move the neighbour most in the way of `plan` elsewhere on the table, as a person
         would before reaching into a pile; then look again. Returns the object's points, the
         new frame and the object's geometry in it (`_look_at`), or None where nothing was
         moved (no neighbour stands out, no free place, the neighbour cannot be picked: its
         pick's own failure is logged, and the arm is back home, out of the camera's view).
+
+        The neighbour's pick may itself first move one of its neighbours (`MAX_CLEAR_DEPTH`,
+        from the pick's budget of `MAX_CLEARINGS`), never this object or those at `keep`.
         """
         from skills.proposals import propose  # open3d: only loaded when needed
 
         props = propose(scene)
         if len(props) < 2:
             return None
-        own = best_proposal_near([(p.box, p.points) for p in props], geom.center)
+        located = [(p.box, p.points) for p in props]
+        keep = (*keep, (float(geom.center[0]), float(geom.center[1])))
+        kept = {best_proposal_near(located, c) for c in keep}
         hits = [
-            -1 if i == own else finger_collisions(plan, p.points, self.table_z)
+            -1 if i in kept else finger_collisions(plan, p.points, self.table_z)
             for i, p in enumerate(props)
         ]
         k = int(np.argmax(hits))
@@ -721,8 +746,8 @@ class Grasper:
             return None
         say("moving something out of the way")
         try:
-            held = self._pick(other.points, scene, None, retries=0, progress=None,
-                              clear_way=False)  # fmt: skip
+            held = self._pick(other.points, scene, None, retries=0, progress=say,
+                              depth=depth + 1, keep=keep)  # fmt: skip
         except (GraspError, UnreachableError) as exc:
             log.info("could not move the neighbour in the way: %s", exc)
             self._recover()
@@ -826,6 +851,7 @@ class Grasper:
         geom: ObjectGeometry,
         verify_frame: Callable[[], P.RGBDFrame] | None,
         attempt: int,
+        verify: bool = True,
     ) -> PickResult:
         # Open only as wide as needed (pre-shape): the fingers then fit between neighbours.
         self.robot.gripper("move", q=q_for_gap(plan.opening))
@@ -852,6 +878,8 @@ class Grasper:
         state = self.robot.state()
         if not state.holding:
             raise GraspError("slipped", "the object slipped out of the gripper while lifting")
+        if not verify:
+            return PickResult(plan, grip, geom, attempt)
         frame = (verify_frame or self.robot.camera)()
         still = occupied_fraction(frame, geom, self.table_z)
         if still > VERIFY_MAX_FRACTION:

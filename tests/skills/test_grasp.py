@@ -357,6 +357,46 @@ def test_a_boxed_in_object_is_picked_after_moving_its_neighbours_aside(robot) ->
     grasper.go_home()
 
 
+def test_a_neighbour_boxed_in_itself_is_freed_first(robot) -> None:
+    # A wallet with a book's end 1.1 cm from its long side: every top grasp of the wallet has a
+    # pad on the book. Along the book's other long side, 1.2 cm away, stand the end of a
+    # glasses case and beside it a jar and a can: every grasp of the book has a pad on one of
+    # them. So the robot moves one of them for the book, then the book for the wallet — and
+    # never the wallet itself, which it is clearing the way for.
+    from benchmarks.common import iou
+    from skills.proposals import propose
+
+    robot.sim_reset("sparse", 2)
+    for o in robot.sim_objects():
+        if o["on_table"]:
+            robot.sim_place(o["name"], remove=True)
+    x, y = 0.34, -0.10
+    robot.sim_place("wallet_01", pose=(x - 0.02, y, 0.0))  # 10.4 x 8.4 cm, long side along x
+    book_y = y + 0.042 + 0.011 + 0.068
+    robot.sim_place("book_10", pose=(x, book_y, 0.0))  # 8.8 x 13.6 cm, long side along y
+    edge = x + 0.044 + 0.012
+    robot.sim_place("glasses_case_01", pose=(edge + 0.085, book_y, 0.0))  # 17 x 6.8 cm
+    robot.sim_place("jar_05", pose=(edge + 0.039, book_y + 0.034 + 0.011 + 0.039, 0.0))
+    robot.sim_place("can_11", pose=(edge + 0.033, book_y - 0.034 - 0.011 - 0.033, 0.0))
+    before = {o["name"]: o for o in robot.sim_objects(boxes=True)}
+    assert all("box" in before[n] for n in ("wallet_01", "book_10", "glasses_case_01"))
+    frame = robot.camera()
+    prop = max(propose(frame), key=lambda p: iou(p.box, before["wallet_01"]["box"]))
+    grasper = Grasper(robot)
+    said: list[str] = []
+    pick = grasper.pick(prop.points, scene=frame, progress=said.append)
+    now = {o["name"]: o for o in robot.sim_objects()}
+    assert now["wallet_01"]["held"] and now["wallet_01"]["pos"][2] > 0.10, said
+    assert said.count("moving something out of the way") >= 2, said
+    others = ("book_10", "glasses_case_01", "jar_05", "can_11")
+    moved = {n for n in others if math.dist(now[n]["pos"][:2], before[n]["pos"][:2]) > 0.05}
+    assert "book_10" in moved and len(moved) >= 2, moved
+    for name in moved:
+        assert now[name]["on_table"] and not now[name]["held"]
+    grasper.put_down(pick)
+    grasper.go_home()
+
+
 def test_a_lift_at_the_far_edge_of_the_reach_leans_towards_the_arm() -> None:
     # At (0.43, 0.22) a 15 cm straight-up lift leaves the arm's workspace; leaning towards
     # the arm it does not, and the object still rises the full 15 cm.
