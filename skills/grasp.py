@@ -74,6 +74,9 @@ MAX_SHIFT = 0.06  # [m] ... up to this ...
 MAX_SHIFT_FRACTION = 0.3  # ... and this fraction of its length (the centre of mass)
 YAW_OFFSETS = (0.0, 0.26, -0.26, 0.52, -0.52)  # [rad] grasps turned from across the object
 BLOCKED_COST = 100.0  # a grasp costs at least this when a neighbour is in the fingers' way
+RAISE_CLEARANCE = 0.005  # [m] pads raised over a lower neighbour clear its top by this ...
+MIN_RAISED_HOLD = 0.01  # [m] ... where they still cover this much of the object's side
+RAISED_COST = 5.0  # such a grasp comes after every one that is clear at its usual height
 CLEAR_GAP = 0.025  # [m] a neighbour moved out of the way lands this far from anything seen
 CLEAR_AWAY = 0.12  # [m] ... and this far from the object it was in the way of
 CLEAR_STEP = 0.02  # [m] grid of the places looked at for it
@@ -244,6 +247,43 @@ def _top_grasp(
     )
 
 
+def _raised(
+    plan: GraspPlan,
+    at: tuple[np.ndarray, float],
+    geom: ObjectGeometry,
+    obstacles: np.ndarray,
+    table_z: float,
+    margin: float,
+    unseen: Callable[[np.ndarray], np.ndarray] | None,
+) -> GraspPlan | None:
+    """`plan` (laid out `at` a centre and yaw) with the pads lifted over the neighbours in
+    their path, as a person takes a glasses case by its upper edge when a book lies against
+    it; None where that leaves less than `MIN_RAISED_HOLD` of the object between the pads, or
+    something is still in the way (a taller neighbour, the object's own points, the gripper
+    body on something)."""
+    if len(obstacles) == 0:
+        return None
+    local = (obstacles - plan.position) @ plan.rotation
+    inner = plan.opening / 2
+    path = (
+        (np.abs(local[:, 0]) >= inner - PATH_MARGIN)
+        & (np.abs(local[:, 0]) <= inner + PAD_THICKNESS + PATH_MARGIN)
+        & (np.abs(local[:, 1]) <= PAD_HALF_WIDTH + PATH_MARGIN)
+    )
+    if np.count_nonzero(path) <= COLLISION_POINTS:  # not the pads: the body, or the object
+        return None
+    pad_bottom = float(np.percentile(obstacles[path, 2], 98)) + RAISE_CLEARANCE
+    pad_bottom = max(pad_bottom, plan.position[2] - PAD_BELOW_TCP)
+    if table_z + geom.height - pad_bottom < MIN_RAISED_HOLD:
+        return None
+    center, yaw = at  # where `plan` was laid out from (`_top_grasp`)
+    raised = _top_grasp(geom, center, yaw, pad_bottom + PAD_BELOW_TCP, margin, table_z, unseen)
+    if raised is None:
+        return None
+    hits = finger_collisions(raised, obstacles) + finger_collisions(raised, geom.points)
+    return raised if hits <= COLLISION_POINTS else None
+
+
 def lane_extent(along: np.ndarray) -> tuple[float, float]:
     """The extent [m] of the object's points along the closing direction, in the pads' lane.
 
@@ -354,8 +394,13 @@ def grasp_candidates(
                     # The object's own points count too: a pad must not land on it either
                     # (an object wider than its lane says, or two objects seen as one).
                     hits = finger_collisions(plan, obst) + finger_collisions(plan, geom.points)
-                    if hits > COLLISION_POINTS:  # in the way: the least in the way first
-                        cost += BLOCKED_COST + hits / 10.0
+                    if hits > COLLISION_POINTS:
+                        at = (c + along * shift, base + dyaw)
+                        raised = _raised(plan, at, geom, obst, table_z, margin, unseen)
+                        if raised is not None:  # over what is in the way
+                            plan, cost = raised, cost + RAISED_COST
+                        else:  # in the way: the least in the way first
+                            cost += BLOCKED_COST + hits / 10.0
                     for flip in (0.0, math.pi):
                         yaw = math.atan2(plan.rotation[1, 0], plan.rotation[0, 0]) + flip
                         plans.append(

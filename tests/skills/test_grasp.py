@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from skills.grasp import (
+    BLOCKED_COST,
     COLLISION_POINTS,
     LIFT,
     MAX_GRIP_WIDTH,
@@ -121,6 +122,23 @@ def test_grasp_steps_aside_from_a_neighbour_beside_one_pad() -> None:
     assert finger_collisions(best, case) <= COLLISION_POINTS, "nor on the case itself"
     assert not same_grasp(best, centre), "shifted along the case or turned"
     assert best.position[2] - PAD_BELOW_TCP < 0.01
+
+
+def test_pads_are_raised_over_a_lower_neighbour_but_not_over_a_taller_one() -> None:
+    # A 4.5 cm glasses case with a 2.2 cm book against its long side, 1 cm away: every pad
+    # lane at the table has the book under one pad. Held by its upper 1.6 cm instead.
+    case = _box_points((0.35, 0.0), (0.16, 0.06, 0.045), yaw=0.0)
+    geom = ObjectGeometry.from_points(case)
+    book = _box_points((0.35, 0.03 + 0.01 + 0.07), (0.2, 0.14, 0.022), yaw=0.0, seed=5)
+    best = grasp_candidates(geom, obstacles=book)[0]
+    tips = best.position[2] - PAD_BELOW_TCP
+    assert 0.022 < tips < 0.045 - 0.01, "the pads' bottom over the book, on the case's side"
+    assert finger_collisions(best, book) <= COLLISION_POINTS
+    assert best.cost < BLOCKED_COST
+    # A 6 cm box there instead: nothing to raise the pads over.
+    box = _box_points((0.35, 0.03 + 0.01 + 0.07), (0.2, 0.14, 0.06), yaw=0.0, seed=5)
+    plans = [p for p in grasp_candidates(geom, obstacles=box) if p.kind == "top"]
+    assert plans and min(p.cost for p in plans) >= BLOCKED_COST
 
 
 def test_grasp_width_comes_from_the_points_in_the_pads_lane() -> None:
