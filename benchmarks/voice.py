@@ -17,6 +17,7 @@ Speech outside the grammar ("play some music") is decoded too: the share rejecte
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import time
 from collections.abc import Sequence
@@ -27,6 +28,7 @@ import numpy as np
 
 from benchmarks import results
 from benchmarks.cli import command_line
+from benchmarks.common import progress
 
 VOICES = ("en-us", "en", "en+m3", "en+f2", "en-us+f3")  # espeak-ng voices and variants
 SPEEDS = (130, 185)  # [words/min] uniform range
@@ -47,6 +49,18 @@ OUT_OF_GRAMMAR = (
     "open the window", "i am hungry", "what time is it",
 )  # fmt: skip
 PAD_BEFORE_S, PAD_AFTER_S = 0.5, 1.0
+# `--calibrate`: the trust score's centres (agent/voice/config.py) come from utterances that
+# are not the benchmark's: commands of seed 7 and these off-topic phrases, twice each.
+CALIBRATION_SEED, CALIBRATION_UTTERANCES = 7, 120
+CALIBRATION_OFF_TOPIC = (
+    "play some jazz", "what's for dinner tonight", "switch off the radio", "read me the news",
+    "how are you doing", "remind me to call bob", "the cat is sleeping", "is it going to rain",
+    "order more milk", "turn the music down", "where did i park the car", "good morning robot",
+    "the kids are at school", "can you hear me", "i need a coffee", "close the curtains",
+    "that was a long day", "what is on television", "water the plants", "thank you so much",
+    "lock the front door", "my back hurts today", "the bus is late again", "goodnight",
+)  # fmt: skip
+MAX_OFF_TOPIC_ACTED = 0.05  # the centre: the lowest at which at most this share is acted on
 
 
 class _FlatEncoder:
@@ -138,12 +152,76 @@ def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generat
     return list(listen(chunks, rec))
 
 
+def centre_for(off_topic: Sequence[float], share: float = MAX_OFF_TOPIC_ACTED) -> float:
+    """The lowest score centre at which at most `share` of the off-topic utterances' scores
+    (those the grammar took a sentence from) reach it; the lowest seen where none is scored."""
+    scores = sorted(off_topic, reverse=True)
+    k = int(share * len(scores))  # this many may be acted on
+    return scores[k] + 1e-6 if k < len(scores) else -math.inf
+
+
+def calibrate() -> int:
+    """`pga bench voice --calibrate`: decode the held-out commands and off-topic phrases,
+    clean and at 10 dB SNR, and print for plain and denoised utterances the centre
+    (`centre_for`) and how many commands it trusts right and wrong, beside the configured
+    centre's. Reproduces the comment of `RecognizerConfig.score_centre`."""
+    from agent.voice import Recognizer, RecognizerConfig, synthesize
+    from agent.voice.audio import speech_power
+
+    objects, owners = vocabulary()
+    cfg = RecognizerConfig(fallback_lm=False)
+    rec = Recognizer(objects, owners, cfg)
+    cases = make_cases(CALIBRATION_UTTERANCES, objects, owners, CALIBRATION_SEED)
+    spoken = [(c.text, c.voice, c.speed, False) for c in cases] + [
+        (text, VOICES[i % len(VOICES)], 160, True)
+        for i, text in enumerate(CALIBRATION_OFF_TOPIC * 2)
+    ]
+    rng = np.random.default_rng(CALIBRATION_SEED + 1)
+    rows: list[tuple[bool, bool, bool, float | None]] = []  # denoised, off, right, score
+    for i, (text, voice, speed, off) in enumerate(spoken):
+        audio = synthesize(text, voice, speed)
+        want = None if off else intent_key(text, objects, owners)
+        for cond in ("clean", "noisy"):
+            std = np.sqrt(speech_power(audio) / 10 ** (SNR_DB / 10)) if cond == "noisy" else 0.0
+            heard = stream(audio, rec, std, rng)
+            scored = [t for t in heard if t.score is not None] or heard
+            if not scored:  # nothing heard at all: never acted on
+                rows.append((False, off, False, None))
+                continue
+            t = scored[0]  # the first sentence of the grammar heard in it
+            right = not off and t.in_grammar and intent_key(t.text, objects, owners) == want
+            rows.append((t.denoised, off, right, t.score))
+        progress(i + 1, len(spoken), "utterances")
+    for denoised, configured in ((False, cfg.score_centre), (True, cfg.denoised_score_centre)):
+        rs = [r for r in rows if r[0] == denoised]
+        off_scores = [r[3] for r in rs if r[1] and r[3] is not None]
+        n_off = sum(r[1] for r in rs)
+        centre = centre_for(off_scores + [-math.inf] * (n_off - len(off_scores)))
+        cmds = [r for r in rs if not r[1]]
+        for name, c in (("calibrated", centre), ("configured", configured)):
+            trusted = [r for r in cmds if r[3] is not None and r[3] >= c]
+            acted = sum(x >= c for x in off_scores)
+            print(
+                f"{'denoised' if denoised else 'plain':>8} {name}: centre {c:.3f}: "
+                f"{len(cmds)} commands, trusted right {sum(r[2] for r in trusted)}, "
+                f"trusted wrong {sum(not r[2] for r in trusted)}; "
+                f"off-topic acted on {acted} of {n_off}"
+            )
+    return 0
+
+
 def main(argv: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog="pga bench voice", description=__doc__)
     parser.add_argument("--utterances", type=int, default=320)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-write", action="store_true", help="print only (for tuning)")
+    parser.add_argument(
+        "--calibrate", action="store_true",
+        help="print the trust score centres the held-out utterances give (writes nothing)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.calibrate:
+        return calibrate()
 
     from agent.voice import Recognizer, RecognizerConfig, synthesize
     from agent.voice.audio import speech_power

@@ -11,13 +11,15 @@ class RecognizerConfig:
     min_confidence: float = 0.5
     # Confidence is a logistic of the mean acoustic log score per speech frame of the
     # hypothesis force-aligned to the utterance (pocketsphinx scores are relative to the best
-    # senone of each frame, so 0 is a perfect fit). Centres calibrated on 120 utterances of
-    # `benchmarks.voice.make_cases(..., seed=7)` and 24 off-topic phrases that are not the
-    # benchmark's (which uses seed 0), clean and at 10 dB SNR: the lowest centre at which at
-    # most 5 % of the off-topic phrases are acted on, for utterances decoded as they are and
-    # for denoised ones (subtraction brings every frame closer to the model, right or wrong).
-    score_centre: float = -3.0
-    denoised_score_centre: float = -2.25
+    # senone of each frame, so 0 is a perfect fit). Centres from `pga bench voice
+    # --calibrate`: 120 utterances of `benchmarks.voice.make_cases(..., seed=7)` and 48 of
+    # off-topic phrases that are not the benchmark's (`CALIBRATION_OFF_TOPIC`; the benchmark
+    # uses seed 0), clean and at 10 dB SNR: the lowest centre at which at most 5 % of the
+    # off-topic utterances are acted on, for utterances decoded as they are and for denoised
+    # ones (subtraction brings every frame closer to the model, right or wrong). Recalibrated
+    # after the beam change below: the old centres (-3.0, -2.25) let 6 and 5 of the 48 through.
+    score_centre: float = -2.96
+    denoised_score_centre: float = -1.97
     score_slope: float = 3.0
     # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
     # utterance itself ("batch"), not a running estimate carried over from earlier speech, and

@@ -21,7 +21,7 @@ import math
 import threading
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -47,6 +47,10 @@ class Transcript:
     in_grammar: bool
     min_confidence: float = RecognizerConfig.min_confidence
     decode_s: float = 0.0  # [s] from the last audio fed to this result
+    # the aligned mean log score per frame the confidence came from (None: not scored), and
+    # whether noise was subtracted first (which centre applies): for calibration
+    score: float | None = None
+    denoised: bool = False
 
     @property
     def ok(self) -> bool:
@@ -127,7 +131,7 @@ def speech_span(pcm: np.ndarray) -> np.ndarray:
 
 
 def _with_time(t: Transcript, seconds: float) -> Transcript:
-    return Transcript(t.text, t.confidence, t.in_grammar, t.min_confidence, seconds)
+    return replace(t, decode_s=seconds)
 
 
 class Recognizer:
@@ -256,7 +260,8 @@ class Recognizer:
                 if score is None
                 else 1.0 / (1.0 + math.exp(-cfg.score_slope * (score - centre)))
             )
-            return Transcript(text, confidence, True, cfg.min_confidence)
+            return Transcript(text, confidence, True, cfg.min_confidence, score=score,
+                              denoised=denoised)  # fmt: skip
         guess = self._general_lm(chunks) if cfg.fallback_lm else text
         return Transcript(guess, 0.0, False, cfg.min_confidence)
 
