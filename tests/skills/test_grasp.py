@@ -18,6 +18,7 @@ from skills.grasp import (
     GraspError,
     GraspPlan,
     ObjectGeometry,
+    PickResult,
     finger_collisions,
     follow_object,
     free_spots,
@@ -343,26 +344,38 @@ def test_rotate_and_capture_in_the_sim(robot: RobotClient) -> None:
     assert math.dist(before[:2], after[:2]) < 0.03
 
 
-def test_a_boxed_in_object_is_picked_after_moving_its_neighbours_aside(robot) -> None:
-    # A wallet with a jar against one long side and a can against the other, 1.2 cm away:
-    # no top grasp has room for a pad. The robot puts both aside, upright, then picks it.
-    from benchmarks.common import iou
-    from skills.proposals import propose
-
+def _bare_table(robot: RobotClient) -> None:
+    """A table with nothing on it."""
     robot.sim_reset("sparse", 2)
     for o in robot.sim_objects():
         if o["on_table"]:
             robot.sim_place(o["name"], remove=True)
+
+
+def _pick_watched(robot: RobotClient, name: str) -> tuple[Grasper, PickResult, dict, list[str]]:
+    """Pick `name` from its proposal in a new frame: the grasper, the pick, the sim's truth
+    before it and the progress the pick reported."""
+    from benchmarks.common import iou
+    from skills.proposals import propose
+
+    before = {o["name"]: o for o in robot.sim_objects(boxes=True)}
+    frame = robot.camera()
+    prop = max(propose(frame), key=lambda p: iou(p.box, before[name].get("box", (0, 0, 0, 0))))
+    grasper = Grasper(robot)
+    said: list[str] = []
+    pick = grasper.pick(prop.points, scene=frame, progress=said.append)
+    return grasper, pick, before, said
+
+
+def test_a_boxed_in_object_is_picked_after_moving_its_neighbours_aside(robot) -> None:
+    # A wallet with a jar against one long side and a can against the other, 1.2 cm away:
+    # no top grasp has room for a pad. The robot puts both aside, upright, then picks it.
+    _bare_table(robot)
     gap = 0.012
     robot.sim_place("wallet_01", pose=(0.33, -0.12, 0.0))  # 10.4 x 8.4 cm, long side along x
     robot.sim_place("jar_05", pose=(0.33, -0.12 + 0.042 + gap + 0.039, 0.0))
     robot.sim_place("can_11", pose=(0.33, -0.12 - 0.042 - gap - 0.033, 0.0))
-    before = {o["name"]: o for o in robot.sim_objects(boxes=True)}
-    frame = robot.camera()
-    prop = max(propose(frame), key=lambda p: iou(p.box, before["wallet_01"]["box"]))
-    grasper = Grasper(robot)
-    said: list[str] = []
-    pick = grasper.pick(prop.points, scene=frame, progress=said.append)
+    grasper, pick, before, said = _pick_watched(robot, "wallet_01")
     now = {o["name"]: o for o in robot.sim_objects()}
     assert now["wallet_01"]["held"] and now["wallet_01"]["pos"][2] > 0.10
     assert said.count("moving something out of the way") == 2
@@ -381,13 +394,7 @@ def test_a_neighbour_boxed_in_itself_is_freed_first(robot) -> None:
     # glasses case and beside it a jar and a can: every grasp of the book has a pad on one of
     # them. So the robot moves one of them for the book, then the book for the wallet — and
     # never the wallet itself, which it is clearing the way for.
-    from benchmarks.common import iou
-    from skills.proposals import propose
-
-    robot.sim_reset("sparse", 2)
-    for o in robot.sim_objects():
-        if o["on_table"]:
-            robot.sim_place(o["name"], remove=True)
+    _bare_table(robot)
     x, y = 0.34, -0.10
     robot.sim_place("wallet_01", pose=(x - 0.02, y, 0.0))  # 10.4 x 8.4 cm, long side along x
     book_y = y + 0.042 + 0.011 + 0.068
@@ -396,13 +403,8 @@ def test_a_neighbour_boxed_in_itself_is_freed_first(robot) -> None:
     robot.sim_place("glasses_case_01", pose=(edge + 0.085, book_y, 0.0))  # 17 x 6.8 cm
     robot.sim_place("jar_05", pose=(edge + 0.039, book_y + 0.034 + 0.011 + 0.039, 0.0))
     robot.sim_place("can_11", pose=(edge + 0.033, book_y - 0.034 - 0.011 - 0.033, 0.0))
-    before = {o["name"]: o for o in robot.sim_objects(boxes=True)}
+    grasper, pick, before, said = _pick_watched(robot, "wallet_01")
     assert all("box" in before[n] for n in ("wallet_01", "book_10", "glasses_case_01"))
-    frame = robot.camera()
-    prop = max(propose(frame), key=lambda p: iou(p.box, before["wallet_01"]["box"]))
-    grasper = Grasper(robot)
-    said: list[str] = []
-    pick = grasper.pick(prop.points, scene=frame, progress=said.append)
     now = {o["name"]: o for o in robot.sim_objects()}
     assert now["wallet_01"]["held"] and now["wallet_01"]["pos"][2] > 0.10, said
     assert said.count("moving something out of the way") >= 2, said
