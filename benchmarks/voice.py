@@ -137,6 +137,13 @@ def intent_key(text: str, objects: list[Any], owners: list[str]) -> tuple:
     return (str(it.kind), str(it.question or ""), obj, it.owner)
 
 
+def snr_noise_std(audio: np.ndarray) -> float:
+    """The white noise's standard deviation that puts `audio` at `SNR_DB`."""
+    from agent.voice.audio import speech_power
+
+    return float(np.sqrt(speech_power(audio) / 10 ** (SNR_DB / 10)))
+
+
 def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generator) -> list:
     from agent.voice import listen
     from agent.voice.audio import pad
@@ -166,7 +173,6 @@ def calibrate() -> int:
     (`centre_for`) and how many commands it trusts right and wrong, beside the configured
     centre's. Reproduces the comment of `RecognizerConfig.score_centre`."""
     from agent.voice import Recognizer, RecognizerConfig, synthesize
-    from agent.voice.audio import speech_power
 
     objects, owners = vocabulary()
     cfg = RecognizerConfig(fallback_lm=False)
@@ -182,7 +188,7 @@ def calibrate() -> int:
         audio = synthesize(text, voice, speed)
         want = None if off else intent_key(text, objects, owners)
         for cond in ("clean", "noisy"):
-            std = np.sqrt(speech_power(audio) / 10 ** (SNR_DB / 10)) if cond == "noisy" else 0.0
+            std = snr_noise_std(audio) if cond == "noisy" else 0.0
             heard = stream(audio, rec, std, rng)
             scored = [t for t in heard if t.score is not None] or heard
             if not scored:  # nothing heard at all: never acted on
@@ -224,7 +230,6 @@ def main(argv: Sequence[str]) -> int:
         return calibrate()
 
     from agent.voice import Recognizer, RecognizerConfig, synthesize
-    from agent.voice.audio import speech_power
 
     objects, owners = vocabulary()
     t0 = time.perf_counter()
@@ -242,7 +247,7 @@ def main(argv: Sequence[str]) -> int:
         audio = synthesize(case.text, case.voice, case.speed)
         want = intent_key(case.text, objects, owners)
         for cond in ("clean", "noisy"):
-            std = np.sqrt(speech_power(audio) / 10 ** (SNR_DB / 10)) if cond == "noisy" else 0.0
+            std = snr_noise_std(audio) if cond == "noisy" else 0.0
             heard = stream(audio, rec, std, rng)
             ok = [t for t in heard if t.ok]
             t = ok[0] if ok else (heard[0] if heard else None)
@@ -267,7 +272,7 @@ def main(argv: Sequence[str]) -> int:
         voice = VOICES[i % len(VOICES)]
         audio = synthesize(text, voice, 160)
         for cond in ("clean", "noisy"):
-            std = np.sqrt(speech_power(audio) / 10 ** (SNR_DB / 10)) if cond == "noisy" else 0.0
+            std = snr_noise_std(audio) if cond == "noisy" else 0.0
             heard = stream(audio, rec, std, rng)
             acted = [t.text for t in heard if t.ok]
             oog.append({"cond": cond, "text": text, "voice": voice, "acted_on": acted})

@@ -263,13 +263,7 @@ def _raised(
     body on something)."""
     if len(obstacles) == 0:
         return None
-    local = (obstacles - plan.position) @ plan.rotation
-    inner = plan.opening / 2
-    path = (
-        (np.abs(local[:, 0]) >= inner - PATH_MARGIN)
-        & (np.abs(local[:, 0]) <= inner + PAD_THICKNESS + PATH_MARGIN)
-        & (np.abs(local[:, 1]) <= PAD_HALF_WIDTH + PATH_MARGIN)
-    )
+    path = _under_pads(plan, (obstacles - plan.position) @ plan.rotation)
     if np.count_nonzero(path) <= COLLISION_POINTS:  # not the pads: the body, or the object
         return None
     pad_bottom = float(np.percentile(obstacles[path, 2], 98)) + RAISE_CLEARANCE
@@ -521,6 +515,18 @@ def obstacle_points(
     return pts[~near_own]
 
 
+def _under_pads(plan: GraspPlan, local: np.ndarray) -> np.ndarray:
+    """Which points (tool frame of a top grasp `plan`) are within the pre-shaped pads'
+    footprint seen from above, widened by `PATH_MARGIN`; at any height."""
+    inner = plan.opening / 2
+    x, y = np.abs(local[:, 0]), np.abs(local[:, 1])
+    return (
+        (x >= inner - PATH_MARGIN)
+        & (x <= inner + PAD_THICKNESS + PATH_MARGIN)
+        & (y <= PAD_HALF_WIDTH + PATH_MARGIN)
+    )
+
+
 def finger_collisions(plan: GraspPlan, obstacles: np.ndarray, table_z: float = 0.0) -> int:
     """Obstacle points in the path of the pre-shaped fingers and the gripper body.
 
@@ -547,13 +553,7 @@ def finger_collisions(plan: GraspPlan, obstacles: np.ndarray, table_z: float = 0
         )
         return int(np.count_nonzero(pads))
     # Tool z points down: a point's height above the pads' bottom is PAD_BELOW_TCP - z.
-    inner = plan.opening / 2
-    pads = (
-        (np.abs(x) >= inner - PATH_MARGIN)
-        & (np.abs(x) <= inner + PAD_THICKNESS + PATH_MARGIN)
-        & (np.abs(y) <= PAD_HALF_WIDTH + PATH_MARGIN)
-        & (z <= PAD_BELOW_TCP - 0.003)
-    )
+    pads = _under_pads(plan, local) & (z <= PAD_BELOW_TCP - 0.003)
     body = (
         (np.abs(x) <= BODY_HALF[0] + PATH_MARGIN)
         & (np.abs(y) <= BODY_HALF[1] + PATH_MARGIN)

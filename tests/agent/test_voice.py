@@ -300,9 +300,9 @@ def test_voices_speeds_and_noise(recognizer) -> None:
                 ok_right = t.ok and intent_of(t.text) == intent_of(text)
                 right += ok_right
                 wrong += t.ok and not ok_right
-    # A floor, not the target: `pga bench voice` measures ~72 % clean / 61 % noisy (targets
-    # 95 / 85, missed, docs/benchmarks.md); these 64 get 59 % right, 14 % wrong (2026-12-14;
-    # earlier runs of this test 39-50 % right); a broken
+    # A floor, not the target: `pga bench voice` measures ~71 % clean / 47 % noisy (targets
+    # 95 / 85, missed, docs/benchmarks.md); these 64 get 53 % right, 12.5 % wrong at the
+    # recalibrated centres (59 % / 14 % before; earlier runs of this test 39-50 % right); a broken
     # recogniser or grammar scores ~0. Acting on the wrong thing stays rare.
     assert right / total >= 0.3, f"{right}/{total} commands right"
     assert wrong / total <= 0.2, f"{wrong}/{total} commands acted on wrongly"
