@@ -288,10 +288,9 @@ class Agent:
         """Ground the person's object: the grounder's answer, with proposals that look more
         like another of the memory's objects pushed down (`agent.head.penalise_lookalikes`,
         compared in `skills.encoders.instance.instance_space`)."""
-        from agent.head import penalise_lookalikes, project
+        from agent.head import among_lookalikes, project
         from agent.learning import instance_vectors
         from skills.encoders.instance import instance_space
-        from skills.ground import grounding_from_probs
 
         model = self.grounder()
         g = model.ground(obs.features, self.text.embed_one(self.indicator(object_id)))
@@ -301,14 +300,13 @@ class Agent:
         inst = instance_vectors(obs.frame.rgb, obs.boxes) if with_instance else None
         head = project(np.asarray(obs.features.visual, dtype=np.float32), weights)
         z = instance_space(head, next(iter(inst.values())) if inst else None)
-        probs = penalise_lookalikes(g.probs, z, protos, ids.index(object_id))
-        return grounding_from_probs(probs, model.threshold)
+        return among_lookalikes(g, z, ids, protos, object_id, model.threshold)
 
     def _prototypes(self):
         """(object ids, (K, H) unit means of their taught + view nodes in the look-alike
         space, the head's weights, whether that space has the instance vectors); cached until
         the memory's labels change."""
-        from agent.head import load_head, project
+        from agent.head import load_head, project, prototypes
         from agent.learning import learning_table
         from skills.encoders.instance import instance_space
 
@@ -319,18 +317,13 @@ class Agent:
         if self._proto_cache is not None and self._proto_cache[0] == key:
             return self._proto_cache[1]
         weights = load_head(self.encoder.encoder_id)
-        ids = sorted({int(v) for v in table.labels[mine]})
         rows = np.flatnonzero(mine)
         inst = table.aligned_embeddings()
         emb = instance_space(
             project(np.asarray(table.embeddings(), dtype=np.float32)[rows], weights),
             None if inst is None else inst[rows],
         )
-        labels = table.labels[rows]
-        protos = np.zeros((len(ids), emb.shape[1] if len(emb) else 1), dtype=np.float32)
-        for k, oid in enumerate(ids):
-            p = emb[labels == oid].mean(axis=0)
-            protos[k] = p / max(float(np.linalg.norm(p)), 1e-9)
+        ids, protos = prototypes(emb, table.labels[rows])
         value = (ids, protos, weights, inst is not None)
         self._proto_cache = (key, value)
         return value

@@ -62,6 +62,30 @@ def penalise_lookalikes(
     return (e / e.sum()).astype(np.float32)
 
 
+def prototypes(z: np.ndarray, labels: np.ndarray) -> tuple[list[int], np.ndarray]:
+    """(object ids, (K, H) unit means of each object's rows of `z`) over the rows whose label
+    is an object (≥ 0): what `penalise_lookalikes` compares proposals with."""
+    ids = sorted({int(v) for v in labels if v >= 0})
+    protos = np.zeros((len(ids), z.shape[1] if z.ndim == 2 else 1), dtype=np.float32)
+    for k, oid in enumerate(ids):
+        p = z[labels == oid].mean(axis=0)
+        protos[k] = p / max(float(np.linalg.norm(p)), 1e-9)
+    return ids, protos
+
+
+def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarray, object_id: int,
+                     threshold: float):  # fmt: skip
+    """A grounding of `object_id` with `penalise_lookalikes` applied (`z`: the frame's
+    proposals in the prototypes' space); unchanged where the memory knows fewer than two
+    objects, not this one, or the frame has no proposal."""
+    from skills.ground import grounding_from_probs
+
+    if object_id not in ids or len(ids) < 2 or len(z) == 0:
+        return grounding
+    probs = penalise_lookalikes(grounding.probs, z, protos, ids.index(object_id))
+    return grounding_from_probs(probs, threshold)
+
+
 def load_head(encoder_id: str, path: Path = HEAD_PATH) -> np.ndarray | None:
     """The head for this encoder, or None (propagation then uses the raw embeddings)."""
     if not path.exists():

@@ -59,6 +59,38 @@ class Case:
     paraphrase: str = ""
     cue: str = ""
     generic: list[tuple[str, int]] = field(default_factory=list)  # (expression, truth index)
+    instance: np.ndarray | None = None  # (N, D) the proposals' instance-encoder vectors
+
+
+class WithLookalikes:
+    """A row's grounder as the agent uses it for a person's object (`Agent.ground_object`): its
+    answer with proposals that look more like another of the memory's objects pushed down
+    (`agent.head.among_lookalikes`), the objects' prototypes made from the row's own taught
+    and view nodes. Generic expressions get the grounder's answer as it is."""
+
+    def __init__(self, grounder, table, labels, sources, encoder_id: str) -> None:
+        from agent.head import load_head, project, prototypes
+        from skills.encoders.instance import instance_space
+
+        self.grounder = grounder
+        self.weights = load_head(encoder_id)
+        mine = np.isin(sources, ("taught", "view")) & (labels >= 0)
+        inst = table.aligned_embeddings()
+        z = instance_space(
+            project(np.asarray(table.embeddings(), dtype=np.float32)[mine], self.weights),
+            None if inst is None else inst[mine],
+        )
+        self.ids, self.protos = prototypes(z, np.asarray(labels)[mine])
+
+    def ground(self, features, text_vec, object_id: int = -1, instance=None):
+        from agent.head import among_lookalikes, project
+        from skills.encoders.instance import instance_space
+
+        g = self.grounder.ground(features, text_vec)
+        if object_id < 0 or len(features) == 0:
+            return g
+        z = instance_space(project(np.asarray(features.visual, np.float32), self.weights), instance)
+        return among_lookalikes(g, z, self.ids, self.protos, object_id, self.grounder.threshold)
 
 
 def _texts(obj: dict) -> tuple[str, str]:
@@ -69,6 +101,7 @@ def _texts(obj: dict) -> tuple[str, str]:
 
 def collect_cases(robot, home, per_split: int, encoder, rng: np.random.Generator) -> list[Case]:
     """Test tables of every split (+ absent-object tables), with features and truth."""
+    from agent.learning import instance_vectors
     from agent.training import match_truth
     from skills.expressions import SceneObject, generate
     from skills.ground import frame_input
@@ -92,6 +125,7 @@ def collect_cases(robot, home, per_split: int, encoder, rng: np.random.Generator
             props = list(propose(frame))
             truth_objs = [o for o in robot.sim_objects(boxes=True) if o["on_table"] and "box" in o]
             boxes = np.array([p.box for p in props], dtype=np.float64).reshape(-1, 4)
+            inst = instance_vectors(frame.rgb, boxes)
             case = Case(
                 split,
                 f"{home.household}/{kind}/{seed}",
@@ -101,6 +135,7 @@ def collect_cases(robot, home, per_split: int, encoder, rng: np.random.Generator
                 obj["instance"],
                 oid,
             )
+            case.instance = next(iter(inst.values())) if inst else None
             case.query, case.paraphrase = _texts(obj)
             case.cue = instance(obj["instance"]).cue or "reference"
             idx = match_truth(boxes.tolist(), truth_objs)
@@ -121,8 +156,14 @@ def collect_cases(robot, home, per_split: int, encoder, rng: np.random.Generator
     return cases
 
 
-def predict(model, text_vec, case: Case) -> np.ndarray | None:
-    g = model.ground(case.features, text_vec)
+def predict(model, text_vec, case: Case, personal: bool = True) -> np.ndarray | None:
+    """The box `model` grounds; a person's object (`personal`) through the look-alike check
+    where the model has one (`WithLookalikes`)."""
+    if isinstance(model, WithLookalikes):
+        oid = case.object_id if personal else -1
+        g = model.ground(case.features, text_vec, oid, case.instance)
+    else:
+        g = model.ground(case.features, text_vec)
     return None if g.best < 0 else case.boxes[g.best]
 
 
@@ -148,7 +189,7 @@ def evaluate(model, cases: Sequence[Case], text) -> dict[str, float]:
             if name == "homogeneous":
                 hits[f"homogeneous_cue_{c.cue}_iou50"].append(float(score > 0.5))
         for expr, inst in c.generic:
-            box = predict(model, vec[expr], c)
+            box = predict(model, vec[expr], c, personal=False)
             score = iou(box, c.truth[inst]) if box is not None else 0.0
             hits["generic_iou50"].append(float(score > 0.5))
             hits["generic_iou80"].append(float(score > 0.8))
@@ -236,6 +277,7 @@ def run_household(home, args, generic, text, encoder) -> dict:
                 mem, home, table, emb, frames, generic, text, labels, sources, cfg, args.seed,
                 likely,
             )  # fmt: skip
+            model = WithLookalikes(model, table, labels, sources, home.encoder_id)
             out["rows"][row] = {
                 "eval": evaluate(model, cases, text),
                 "propagation": propagation_accuracy(home, table, labels, sources),
@@ -271,6 +313,7 @@ def curve(home, mem, table, emb, frames, generic, text, cases, cfg, args) -> dic
             mem, home, sub, emb[keep], sub_frames, generic, text, labels, sources, cfg, args.seed,
             likely,
         )  # fmt: skip
+        model = WithLookalikes(model, sub, labels, sources, home.encoder_id)
         ev = evaluate(model, [c for c in cases if c.split != "absent"], text)
         out[n] = {k: v for k, v in ev.items() if "cue" not in k}
     return out
@@ -317,6 +360,7 @@ def _reindex_frames(sub, frames: dict) -> dict:
 
 def online(home, args, models: dict, encoder, text) -> dict:
     """Ground, then grasp, in the sim: per split and row, 30 trials (the paper's online part)."""
+    from agent.learning import instance_vectors
     from agent.simproc import start_sim
     from skills.grasp import Grasper, GraspError
     from skills.ground import frame_input
@@ -346,8 +390,15 @@ def online(home, args, models: dict, encoder, text) -> dict:
                     frame = robot.camera()
                     props = list(propose(frame))
                     feats = frame_input(frame, props, encoder)
+                    boxes = np.array([p.box for p in props], dtype=np.float64).reshape(-1, 4)
+                    inst = instance_vectors(frame.rgb, boxes)
                     truth = {o["name"]: o for o in robot.sim_objects(boxes=True) if o["on_table"]}
-                    g = model.ground(feats, text.embed_one(f"my {obj['name']}"))
+                    g = model.ground(
+                        feats,
+                        text.embed_one(f"my {obj['name']}"),
+                        oid,
+                        next(iter(inst.values())) if inst else None,
+                    )
                     t_box = truth.get(obj["instance"], {}).get("box")
                     ok = g.best >= 0 and t_box is not None and iou(props[g.best].box, t_box) > 0.5
                     grounded += ok
@@ -360,7 +411,6 @@ def online(home, args, models: dict, encoder, text) -> dict:
                         grasped += bool(now["held"]) and now["pos"][2] - z0 > 0.1
                     except (GraspError, RobotError):
                         pass
-                    del oid
                 out[f"{row}_{split}"] = {
                     "trials": n,
                     "grounding": round(100.0 * grounded / n, 1),
@@ -416,20 +466,11 @@ def main(argv: Sequence[str]) -> int:
                 models = {}
                 for row in ("direct", "pga"):
                     labels, sources, likely = row_labels(home, mem, table, row, None)
-                    models[row], _ = train_row(
-                        mem,
-                        home,
-                        table,
-                        emb,
-                        frames,
-                        generic,
-                        text,
-                        labels,
-                        sources,
-                        cfg,
-                        args.seed,
-                        likely,
-                    )
+                    model, _ = train_row(
+                        mem, home, table, emb, frames, generic, text, labels, sources, cfg,
+                        args.seed, likely,
+                    )  # fmt: skip
+                    models[row] = WithLookalikes(model, table, labels, sources, home.encoder_id)
             per_house[house]["online"] = online(home, args, models, encoder, text)
     return report(per_house, args, argv, time.monotonic() - t0)
 

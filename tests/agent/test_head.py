@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from agent.head import penalise_lookalikes, project
+from agent.head import among_lookalikes, penalise_lookalikes, project, prototypes
+from skills.ground import NOT_HERE, grounding_from_probs
 
 
 def _unit(v) -> np.ndarray:
@@ -42,3 +43,24 @@ def test_project_without_a_head_is_the_identity() -> None:
     assert np.array_equal(project(x, None), x)
     w = np.random.default_rng(1).normal(size=(6, 3)).astype(np.float32)
     assert np.allclose(np.linalg.norm(project(x, w), axis=1), 1.0, atol=1e-5)
+
+
+def test_prototypes_are_unit_means_per_object() -> None:
+    z = np.array([[1, 0], [1, 0.2], [0, 1], [5, 5]], dtype=np.float32)
+    ids, protos = prototypes(z, np.array([7, 7, 3, -1]))
+    assert ids == [3, 7]
+    assert np.allclose(protos[0], [0, 1]) and np.allclose(protos[1], _unit([2, 0.2]))
+
+
+def test_among_lookalikes_grounds_the_person_s_object_not_its_lookalike() -> None:
+    z = np.stack([_unit([0.3, 1, 0]), _unit([1, 0.3, 0])])
+    ids, protos = prototypes(np.stack([_unit([1, 0, 0]), _unit([0, 1, 0])]), np.array([4, 9]))
+    g = grounding_from_probs(np.array([0.6, 0.3, 0.1], dtype=np.float32), 0.05)
+    assert g.best == 0
+    assert among_lookalikes(g, z, ids, protos, 4, 0.05).best == 1  # object 4 looks like row 1
+    assert among_lookalikes(g, z, ids, protos, 12, 0.05) is g  # an object the memory lacks
+    only_other = among_lookalikes(
+        grounding_from_probs(np.array([0.55, 0.45], dtype=np.float32), 0.05),
+        z[:1], ids, protos, 4, 0.05,
+    )  # fmt: skip
+    assert only_other.best == NOT_HERE
