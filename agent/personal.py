@@ -37,10 +37,6 @@ SOURCE_WEIGHT = {"taught": 3.0, "view": 1.5, "corrected": 3.0, "propagated": 1.0
 # Het, Homog, Para and Cluttered splits and cost a little absent-object rejection and Generic
 # (docs/benchmarks.md, graspmine).
 LIKELY_WEIGHT = 0.3
-# The same table with the object's box taken out, answered "not here": what is left beside it
-# is often its look-alikes, which the "not here" tables above never show (they are chosen for
-# holding nothing like it). Weight per source weight (a taught image gives 3 × this).
-TAKEN_OUT_WEIGHT = 0.15
 GENERIC_NOUNS = (
     "bottle",
     "pill bottle",
@@ -191,10 +187,6 @@ def examples_from_labels(
             pending.append((FrameInput(vis, geo), text, target, SOURCE_WEIGHT[src]))
         else:
             pending.append((frame, text, idx.index(r), SOURCE_WEIGHT[src]))
-            keep = np.arange(len(idx)) != idx.index(r)
-            if keep.any():
-                out = FrameInput(frame.visual[keep], frame.geometry[keep])
-                pending.append((out, text, NOT_HERE, TAKEN_OUT_WEIGHT * SOURCE_WEIGHT[src]))
         counts[src] += 1
     maybe = np.full(len(table), -1) if likely is None else np.asarray(likely)
     labelled_in = {(int(table.image_ids[r]), int(labels[r])) for r in labelled}
