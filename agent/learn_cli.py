@@ -65,11 +65,9 @@ def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> N
     hd.add_argument("--seed", type=int, default=0)
     hd.set_defaults(func=_train_head)
     ins = trs.add_parser(
-        "instance",
-        help="train the instance encoder (a small CNN) on the pre-training + synthetic homes",
+        "instance", help="train the instance encoder (a small CNN) on the pre-training households"
     )
     ins.add_argument("--scenes", type=int, default=500, help="tables per pre-training household")
-    ins.add_argument("--synthetic-scenes", type=int, default=300, help="per synthetic household")
     ins.add_argument("--epochs", type=int, default=12)
     ins.add_argument("--seed", type=int, default=0)
     ins.set_defaults(func=_train_instance)
@@ -180,13 +178,7 @@ def _train_instance(args: argparse.Namespace) -> int:
     from agent.instance import train_instance
 
     torch.set_num_threads(2)
-    stats = train_instance(
-        scenes=args.scenes,
-        epochs=args.epochs,
-        seed=args.seed,
-        progress=_bar,
-        synthetic_scenes=args.synthetic_scenes,
-    )
+    stats = train_instance(scenes=args.scenes, epochs=args.epochs, seed=args.seed, progress=_bar)
     for k, v in stats.items():
         print(f"{k:>18}: {v}")
     return 0

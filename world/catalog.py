@@ -310,9 +310,8 @@ def _vary(ref: Look, cue: str, value: object) -> Look:
 
 @functools.cache
 def _catalog() -> dict[str, Instance]:
-    from world.designs import GROUPS, SINGLES, synthetic_groups  # they import this module
+    from world.designs import GROUPS, SINGLES  # the tables import this module's types
 
-    synthetic = synthetic_groups()
     out: dict[str, Instance] = {}
     for category in CATEGORIES:
         looks: list[tuple[Look, str | None, str | None]] = []
@@ -320,9 +319,6 @@ def _catalog() -> dict[str, Instance]:
             looks.append((g.ref, g.name, None))
             looks.extend((_vary(g.ref, cue, v), g.name, cue) for cue, v in g.variants)
         looks.extend((look, None, None) for look in SINGLES.get(category, ()))
-        for g in synthetic.get(category, ()):  # numbered last: the names above never move
-            looks.append((g.ref, g.name, None))
-            looks.extend((_vary(g.ref, cue, v), g.name, cue) for cue, v in g.variants)
         for i, (look, group, cue) in enumerate(looks, start=1):
             name = f"{category}_{i:02d}"
             out[name] = _make(name, category, look, group, cue)

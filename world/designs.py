@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from world.catalog import Builder, Group, Look, Part, ink, rgb, rgba
-from world.textures import LOGOS, Stripe, TextureSpec
+from world.textures import Stripe, TextureSpec
 
 Parts = tuple[Part, ...]
 
@@ -642,55 +642,3 @@ SINGLES: dict[str, tuple[Look, ...]] = {
         _l("orange", "green", "star", "MARMALADE", form=2),
     ),
 }
-
-
-# --- synthetic look-alike groups (instance-encoder training only) ------------------------------
-
-# The hand-made groups above give the pre-training homes 69 objects, too few for a network
-# that must learn what makes two white pill bottles two objects. These groups are drawn at
-# random (seeded: the same catalog on every machine): per category with look-alikes,
-# SYNTHETIC_GROUPS groups of a reference and five variants that change one cue each (accent
-# colour, two logos, proportions, printed text). Only the `synthetic_*` households use them, and
-# only `pga train instance` lays those homes; no evaluation home shares an instance with them.
-SYNTHETIC_GROUPS = 2  # per category
-SYNTHETIC_SEED = 7
-_BRANDS = (
-    "ACME", "BLOOM", "CASCADE", "DELTA", "EMBER", "FABLE", "GLOW", "HARBOR", "IVY", "JUNO",
-    "KITE", "LUMEN", "MAPLE", "NIMBUS", "OASIS", "PEBBLE", "QUILL", "RIVER", "SAGE", "TULIP",
-    "UMBRA", "VELVET", "WILLOW", "XENON", "YARROW", "ZEST", "AMBER", "BIRCH", "CORAL", "DUNE",
-)  # fmt: skip
-
-
-def _apart(a: str, b: str, min_distance: float = 120.0) -> bool:
-    """Whether two palette colours are far enough apart (sRGB distance) for an accent of one
-    to read as an accent on the other (black on brown does not)."""
-    return math.dist(rgb(a), rgb(b)) > min_distance
-
-
-def synthetic_groups() -> dict[str, tuple[Group, ...]]:
-    """Category -> its synthetic look-alike groups (see above)."""
-    import random
-
-    from world.catalog import PALETTE
-
-    rng = random.Random(SYNTHETIC_SEED)
-    colours = sorted(PALETTE)
-    out: dict[str, tuple[Group, ...]] = {}
-    for category in GROUPS:
-        groups = []
-        for k in range(SYNTHETIC_GROUPS):
-            colour = rng.choice(colours)
-            accent, accent2 = rng.sample([c for c in colours if _apart(c, colour)], 2)
-            logo, logo2, logo3 = rng.sample(LOGOS, 3)
-            word, word2 = rng.sample(_BRANDS, 2)
-            ref = _l(colour, accent, logo, word)
-            variants = (
-                ("colour", accent2),
-                ("pattern", logo2),
-                ("pattern", logo3),
-                ("shape", rng.choice((1, 2))),
-                ("text", (word2,)),
-            )
-            groups.append(Group(f"synthetic_{category}_{k + 1}", ref, variants))
-        out[category] = tuple(groups)
-    return out

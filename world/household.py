@@ -41,9 +41,6 @@ from world.exceptions import (
 DEMO_HOUSEHOLD = "demo"
 EVAL_HOUSEHOLDS = ("kim", "garcia")
 PRETRAIN_HOUSEHOLDS = ("pretrain_a", "pretrain_b")  # share no instance with EVAL_HOUSEHOLDS
-# Homes of the catalog's synthetic look-alike groups (world/designs.py): instance-encoder
-# training only; they share no instance with any other home.
-SYNTHETIC_HOUSEHOLDS = ("synthetic_a", "synthetic_b", "synthetic_c")
 
 _TOP_FIELDS = {"name", "description", "default_speaker", "owners", "others"}
 _OWNER_FIELDS = {"objects"}
@@ -53,7 +50,6 @@ __all__ = [
     "DEMO_HOUSEHOLD",
     "EVAL_HOUSEHOLDS",
     "PRETRAIN_HOUSEHOLDS",
-    "SYNTHETIC_HOUSEHOLDS",
     "Household",
     "HouseholdError",
     "Owner",

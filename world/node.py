@@ -576,7 +576,6 @@ class SimNode:
                 "category": inst.category,
                 "noun": inst.noun,
                 "colour": inst.colour,
-                "group": inst.lookalike_group,
                 "pos": pos.tolist(),
                 "quat": quat.tolist(),
                 "on_table": name in on_table,

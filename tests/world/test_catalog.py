@@ -35,7 +35,6 @@ from world.exceptions import UnknownInstanceError
 from world.household import (
     EVAL_HOUSEHOLDS,
     PRETRAIN_HOUSEHOLDS,
-    SYNTHETIC_HOUSEHOLDS,
     HouseholdError,
     UnknownHouseholdError,
     UnknownHouseholdInstanceError,
@@ -408,37 +407,6 @@ def test_pretrain_households_share_no_instance_with_evaluation() -> None:
         assert 30 <= len(h.instance_names) <= 40, name
         assert h.owners
         assert not set(h.instance_names) & evaluation, name
-
-
-def test_synthetic_households_hold_the_synthetic_groups_and_nothing_else() -> None:
-    """The instance encoder's extra training homes: every synthetic group in exactly one of
-    them, whole, and no instance shared with any other home."""
-    synthetic = {g: set(n) for g, n in lookalike_groups().items() if g.startswith("synthetic_")}
-    assert len(synthetic) >= 20
-    homes = {n: set(load_household(n).instance_names) for n in SYNTHETIC_HOUSEHOLDS}
-    assert set().union(*homes.values()) == set().union(*synthetic.values())
-    for group, members in synthetic.items():
-        assert sum(members <= names for names in homes.values()) == 1, group
-    others = {
-        i for n in available_households() if n not in SYNTHETIC_HOUSEHOLDS
-        for i in load_household(n).instance_names
-    }  # fmt: skip
-    assert not others & set().union(*homes.values())
-
-
-def test_synthetic_groups_leave_the_hand_made_names_alone() -> None:
-    """Synthetic instances are numbered after every hand-made one of their category, so the
-    household files keep naming the same objects."""
-    cat = catalog()
-    for category in CATEGORIES:
-        numbers = sorted(
-            (int(n.rsplit("_", 1)[1]), (cat[n].lookalike_group or "").startswith("synthetic_"))
-            for n in cat
-            if cat[n].category == category
-        )
-        flags = [is_synthetic for _, is_synthetic in numbers]
-        assert flags == sorted(flags), category  # every synthetic one after the hand-made
-    assert instance("pill_bottle_03").label == "MELATONIN" and instance("mug_03").cue
 
 
 def _minimal(**changes: object) -> dict[str, object]:

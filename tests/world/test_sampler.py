@@ -37,9 +37,7 @@ def test_every_kind_steps_2s_without_warnings_or_falls(demo_scene, kind: str) ->
         assert check_settled(scene, arrangement) == []
 
 
-@pytest.mark.parametrize(
-    "household", ["kim", "garcia", "pretrain_a", "pretrain_b", "synthetic_a", "synthetic_c"]
-)
+@pytest.mark.parametrize("household", ["kim", "garcia", "pretrain_a", "pretrain_b"])
 def test_other_households_settle(household: str) -> None:
     home = load_household(household)
     with Scene(home.instances) as scene:
