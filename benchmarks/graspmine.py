@@ -69,17 +69,13 @@ class WithLookalikes:
     and view nodes. Generic expressions get the grounder's answer as it is."""
 
     def __init__(self, grounder, table, labels, sources, encoder_id: str) -> None:
-        from agent.head import load_head, project, prototypes
-        from skills.encoders.instance import instance_space
+        from agent.head import load_head, prototypes
+        from agent.learning import propagation_embeddings
 
         self.grounder = grounder
-        self.weights = load_head(encoder_id)
+        self.weights = load_head(encoder_id)  # for the test frames' proposals
         mine = np.isin(sources, ("taught", "view")) & (labels >= 0)
-        inst = table.aligned_embeddings()
-        z = instance_space(
-            project(np.asarray(table.embeddings(), dtype=np.float32)[mine], self.weights),
-            None if inst is None else inst[mine],
-        )
+        z = propagation_embeddings(table)[mine]  # the space the agent's check compares in
         self.ids, self.protos = prototypes(z, np.asarray(labels)[mine])
 
     def ground(self, features, text_vec, object_id: int = -1, instance=None):
