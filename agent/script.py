@@ -16,7 +16,7 @@
         expect: {intent: fetch, grounded: sleeping pills, held: pill_bottle_03}
       - say: bring me my vitamins
         speaker: Sam            # who says it (default: the script's speaker)
-        stop_after: 2.0         # say "stop" 2 s into this turn
+        stop_after: 0.3         # say "stop" 0.3 s after the arm starts moving
       - restart: true           # restart the agent and the sim node; the memory stays
 
 `expect` keys: `reply` (regex searched in the joined replies, case-insensitive), `no_reply`
@@ -221,15 +221,12 @@ def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
         before = {o["name"]: o["pos"] for o in robot.sim_objects()}
         text = turn.get("say", "")
         svc.dialogue.last_grounded = None
-        timer = None
-        if "stop_after" in turn:  # the person says "stop" while the arm is moving
-            import threading
-
-            timer = threading.Timer(float(turn["stop_after"]), lambda: svc.say("stop"))
-            timer.start()
-        replies = svc.say(text, turn.get("speaker"))
-        if timer is not None:
-            timer.join()
+        stopper = _Stopper(svc, float(turn["stop_after"])) if "stop_after" in turn else None
+        try:
+            replies = svc.say(text, turn.get("speaker"))
+        finally:
+            if stopper is not None:
+                stopper.close()
         intent = svc.dialogue.last_intent
         res = TurnResult(
             i,
@@ -243,6 +240,42 @@ def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
     res.seconds = round(time.monotonic() - t0, 2)
     res.failures = _check(turn.get("expect") or {}, res, svc)
     return res
+
+
+class _Stopper:
+    """Says "stop" `delay` seconds after the arm starts moving in this turn.
+
+    Counted from the motion, not from the utterance: how long grounding takes before the arm
+    moves depends on the machine, and a stop meant for mid-reach must not land after the grasp.
+    """
+
+    def __init__(self, svc, delay: float) -> None:
+        import threading
+
+        from agent.events import Motion
+
+        self._svc, self._delay = svc, delay
+        self._timer: threading.Timer | None = None
+        self._lock = threading.Lock()
+
+        def on_event(event) -> None:
+            if isinstance(event, Motion) and event.state == "moving":
+                with self._lock:
+                    if self._timer is None:
+                        self._timer = threading.Timer(self._delay, self._stop)
+                        self._timer.start()
+
+        self._unsubscribe = svc.bus.subscribe(on_event)
+
+    def _stop(self) -> None:
+        self._svc.say("stop")
+
+    def close(self) -> None:
+        self._unsubscribe()
+        with self._lock:
+            timer = self._timer
+        if timer is not None:
+            timer.join()
 
 
 def _held(svc, before: dict) -> str:

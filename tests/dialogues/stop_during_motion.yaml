@@ -12,7 +12,7 @@ taught:
 turns:
   - arrange: {kind: heterogeneous, seed: 33, include: [mug_03]}
   - say: bring me my coffee mug
-    stop_after: 2.0
+    stop_after: 0.3
     expect: {reply: "Stopp", held: none}
   - say: what do you know?
     expect: {reply: "coffee mug"}
