@@ -107,7 +107,8 @@ class Agent:
         if self._grasper is None:
             from skills.grasp import Grasper
 
-            self._grasper = Grasper(self.robot)
+            # "stop" also holds back the next motion when it lands between two of them
+            self._grasper = Grasper(self.robot, should_stop=lambda: self.stopping)
         return self._grasper
 
     def grounder(self):

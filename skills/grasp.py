@@ -588,8 +588,18 @@ ProgressFn = Callable[[str], None]
 class Grasper:
     """Picks, places and hands over with a `RobotClient` and the arm's kinematics."""
 
-    def __init__(self, robot: RobotClient, kin: ArmKinematics | None = None) -> None:
+    def __init__(
+        self,
+        robot: RobotClient,
+        kin: ArmKinematics | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
+        """`should_stop`: asked before every motion; once it says yes, no further motion
+        starts (MotionStopped "stopped by request"). The robot's own stop halts a motion
+        under way, but a stop that lands while the next one is being planned finds the arm
+        still, and that next motion would then run."""
         self.robot = robot
+        self.should_stop = should_stop or (lambda: False)
         self.kin = kin or ArmKinematics(
             robot.description(), IKConfig(collision_margin=IK_TABLE_MARGIN)
         )
@@ -601,6 +611,22 @@ class Grasper:
         self._clearings = 0  # neighbours this pick may still move out of the way (`pick`)
 
     # -- motion helpers ----------------------------------------------------------------------
+    def _guard(self) -> None:
+        if self.should_stop():
+            raise MotionStopped("stopped by request")
+
+    def _execute(self, trajectory: P.JointTrajectory):
+        self._guard()
+        return self.robot.execute(trajectory)
+
+    def _open(self) -> GripperResult:
+        self._guard()
+        return self.robot.open_gripper()
+
+    def _close(self) -> GripperResult:
+        self._guard()
+        return self.robot.close_gripper()
+
     def _q(self) -> np.ndarray:
         """The arm's measured joint angles, within the limits: pressed against something at a
         joint limit the physics overshoots it by a few microradians, which the planners
@@ -612,11 +638,11 @@ class Grasper:
         traj = plan_pose_move(
             self.kin, self._q(), position, rotation, free_yaw=free_yaw, rng=self._rng
         )
-        return self.robot.execute(traj)
+        return self._execute(traj)
 
     def line_to(self, position: np.ndarray, rotation: np.ndarray | None = None):
         traj = plan_cartesian(self.kin, self._q(), position, rotation)
-        return self.robot.execute(traj)
+        return self._execute(traj)
 
     def go_home(self):
         """Back to the home pose, lifting straight up first when the arm is down low."""
@@ -630,7 +656,7 @@ class Grasper:
             except UnreachableError as exc:
                 log.info("could not lift before going home: %s", exc)
             traj = plan_joint_path(self.kin, self._q(), self.home)
-        return self.robot.execute(traj)
+        return self._execute(traj)
 
     # -- pick --------------------------------------------------------------------------------
     def pick(
@@ -806,7 +832,7 @@ class Grasper:
             self._recover()
             if self.robot.state().holding:  # still in the gripper: let it go over the table
                 log.warning("releasing the neighbour above the table")
-                self.robot.open_gripper()
+                self._open()
         self.go_home()
         return self._look_at(geom)
 
@@ -899,11 +925,12 @@ class Grasper:
         verify: bool = True,
     ) -> PickResult:
         # Open only as wide as needed (pre-shape): the fingers then fit between neighbours.
+        self._guard()
         self.robot.gripper("move", q=q_for_gap(plan.opening))
         # Arrive from above: a joint move to a point high over the pre-grasp, then straight
         # lines down, so the arm never sweeps through the objects on the table.
         high, q_high, lift_to = self._approach_start(plan)
-        self.robot.execute(plan_joint_path(self.kin, self._q(), q_high, rng=self._rng))
+        self._execute(plan_joint_path(self.kin, self._q(), q_high, rng=self._rng))
         if high[2] > plan.pregrasp[2] + 1e-3:
             self.line_to(plan.pregrasp, plan.rotation)
         self.line_to(plan.position, plan.rotation)
@@ -916,7 +943,7 @@ class Grasper:
                 f"my fingers were stopped {off * 100:.1f} cm short of the grasp: "
                 "something is in the way",
             )
-        grip = self.robot.close_gripper()
+        grip = self._close()
         if not grip.holding or grip.gap < MIN_GRIP_WIDTH:
             raise GraspError("empty", "the gripper closed on nothing")
         self.line_to(lift_to, plan.rotation)
@@ -982,7 +1009,7 @@ class Grasper:
 
     def _recover(self) -> None:
         """After a failed attempt: open, back off upwards, so the next attempt starts clean."""
-        self.robot.open_gripper()
+        self._open()
         state = self.robot.state()
         up = np.array(state.tcp_pos) + np.array([0.0, 0.0, 0.10])
         up[2] = max(up[2], self.table_z + 0.20)
@@ -990,13 +1017,15 @@ class Grasper:
             self.line_to(up, _tool_rotation(state))
             return
         except (UnreachableError, MotionStopped) as exc:
+            self._guard()  # a stop request ends the recovery too: the arm holds still
             log.info("recovery lift failed (%s); going home", exc)
         try:
             self.go_home()
         except (UnreachableError, MotionStopped) as exc:
+            self._guard()
             # Last resort: the direct joint move home, slow and without the path check.
             log.warning("no checked path home (%s); moving home directly", exc)
-            self.robot.execute(plan_joint_move(self._q(), self.home, self.kin.limits))
+            self._execute(plan_joint_move(self._q(), self.home, self.kin.limits))
 
     # -- after the pick ----------------------------------------------------------------------
     def put_down(self, pick: PickResult, where: tuple[float, float] | None = None) -> None:
@@ -1022,7 +1051,7 @@ class Grasper:
             raise GraspError("dropped", "it fell out of my gripper on the way")
         rot = _tool_rotation(state)
         self.line_to(target, rot)
-        self.robot.open_gripper()
+        self._open()
         self.line_to(target - plan.approach * plan.approach_distance, rot)
 
     def hand_over(self, pick: PickResult) -> None:

@@ -321,6 +321,32 @@ def test_pick_put_back_and_hand_over_in_the_sim(robot: RobotClient) -> None:
     grasper.go_home()
 
 
+def test_a_stop_between_two_motions_holds_back_the_next_one(robot: RobotClient) -> None:
+    # "stop" landing while the next motion is being planned finds the arm still: the robot's
+    # own stop has nothing to halt, so the grasper must not start that motion.
+    from benchmarks.common import iou
+    from skills.proposals import propose
+    from skills.robot import MotionStopped
+
+    robot.sim_reset("sparse", 2)
+    robot.sim_place("mug_01", pose=(0.30, -0.12, 0.4))
+    frame = robot.camera()
+    truth = {o["name"]: o for o in robot.sim_objects(boxes=True)}["mug_01"]
+    prop = max(propose(frame), key=lambda p: iou(p.box, truth["box"]))
+    asked: list[int] = []
+
+    def should_stop() -> bool:  # the fingers' pre-shape runs; then the person says "stop"
+        asked.append(1)
+        return len(asked) > 1
+
+    q0 = np.asarray(robot.state().q)
+    with pytest.raises(MotionStopped, match="stopped by request"):
+        Grasper(robot, should_stop=should_stop).pick(prop.points, scene=frame)
+    assert len(asked) == 2, "asked before each motion, and nothing after the stop"
+    assert np.abs(np.asarray(robot.state().q) - q0).max() < 1e-2, "the arm never left"
+    assert not {o["name"]: o for o in robot.sim_objects()}["mug_01"]["held"]
+
+
 def test_rotate_and_capture_in_the_sim(robot: RobotClient) -> None:
     from benchmarks.common import iou
     from skills.capture import rotate_and_capture
