@@ -183,7 +183,8 @@ def calibrate() -> int:
         for i, text in enumerate(CALIBRATION_OFF_TOPIC * 2)
     ]
     rng = np.random.default_rng(CALIBRATION_SEED + 1)
-    rows: list[tuple[bool, bool, bool, float | None]] = []  # denoised, off, right, score
+    # denoised, off, right, score, alignment features
+    rows: list[tuple[bool, bool, bool, float | None, tuple[float, ...] | None]] = []
     for i, (text, voice, speed, off) in enumerate(spoken):
         audio = synthesize(text, voice, speed)
         want = None if off else intent_key(text, objects, owners)
@@ -192,11 +193,11 @@ def calibrate() -> int:
             heard = stream(audio, rec, std, rng)
             scored = [t for t in heard if t.score is not None] or heard
             if not scored:  # nothing heard at all: never acted on
-                rows.append((False, off, False, None))
+                rows.append((False, off, False, None, None))
                 continue
             t = scored[0]  # the first sentence of the grammar heard in it
             right = not off and t.in_grammar and intent_key(t.text, objects, owners) == want
-            rows.append((t.denoised, off, right, t.score))
+            rows.append((t.denoised, off, right, t.score, t.features))
         progress(i + 1, len(spoken), "utterances")
     for denoised, configured in ((False, cfg.score_centre), (True, cfg.denoised_score_centre)):
         rs = [r for r in rows if r[0] == denoised]
@@ -213,7 +214,41 @@ def calibrate() -> int:
                 f"trusted wrong {sum(not r[2] for r in trusted)}; "
                 f"off-topic acted on {acted} of {n_off}"
             )
+    print_trust_model([r for r in rows if r[0]], cfg.denoised_trust)
     return 0
+
+
+def print_trust_model(rows: list, configured: Any) -> None:
+    """Fit `agent.voice.trust.TrustModel` on the denoised rows of `calibrate` (right against
+    everything else), its threshold the lowest at which at most `MAX_OFF_TOPIC_ACTED` of the
+    off-topic ones are acted on; print it as `RecognizerConfig.denoised_trust` takes it, and
+    what it and the configured model trust."""
+    from dataclasses import replace
+
+    from agent.voice.trust import fit
+
+    scored = [r for r in rows if r[4] is not None]
+    model = fit(np.array([r[4] for r in scored]), np.array([r[2] for r in scored]))
+    off = [model.score(np.array(r[4])) for r in scored if r[1]]
+    n_off = sum(r[1] for r in rows)
+    model = replace(model, threshold=centre_for(off + [-math.inf] * (n_off - len(off))))
+    for name, m in (("fitted", model), ("configured", configured)):
+        if m is None:
+            print(f"denoised trust model {name}: none")
+            continue
+        trusted = [r for r in scored if m.confidence(np.array(r[4])) >= 0.5]
+        print(
+            f"denoised trust model {name}: {sum(not r[1] for r in rows)} commands, trusted "
+            f"right {sum(r[2] for r in trusted)}, trusted wrong "
+            f"{sum(not r[2] and not r[1] for r in trusted)}; off-topic acted on "
+            f"{sum(r[1] for r in trusted)} of {n_off}"
+        )
+    r4 = lambda v: tuple(round(float(x), 4) for x in v)  # noqa: E731
+    print(
+        f"TrustModel(mean={r4(model.mean)}, scale={r4(model.scale)},\n"
+        f"           weights={r4(model.weights)}, bias={model.bias:.4f}, "
+        f"threshold={model.threshold:.4f})"
+    )
 
 
 def main(argv: Sequence[str]) -> int:

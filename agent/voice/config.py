@@ -4,6 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from agent.voice.trust import TrustModel
+
+# `pga bench voice --calibrate` prints it (features: agent.voice.trust.FEATURES)
+DENOISED_TRUST = TrustModel(
+    mean=(-2.1871, -3.7847, 0.9364, 2.5941, 1.7748, 4.0926, 0.2425),
+    scale=(0.7186, 1.703, 0.6443, 0.2792, 0.4587, 1.4732, 0.121),
+    weights=(1.2192, -0.0496, -0.0976, -0.227, 0.7229, 1.0644, 0.3661),
+    bias=0.0012,
+    threshold=0.0499,
+)
+
 
 @dataclass(frozen=True)
 class RecognizerConfig:
@@ -21,6 +32,13 @@ class RecognizerConfig:
     score_centre: float = -2.96
     denoised_score_centre: float = -1.97
     score_slope: float = 3.0
+    # Denoised utterances are trusted by a logistic model over the alignment's shape instead
+    # of the mean score alone (agent/voice/trust.py; None: the mean score and the centre
+    # above). Fitted by `pga bench voice --calibrate` on the same held-out utterances, its
+    # threshold at the same 5 % of off-topic ones acted on: there trusted right 50 -> 68 of
+    # 120 commands, trusted wrong 17 -> 14. On plain speech the same model did worse than the
+    # mean score (95 -> 81 right), so plain speech keeps the mean score.
+    denoised_trust: TrustModel | None = DENOISED_TRUST
     # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
     # utterance itself ("batch"), not a running estimate carried over from earlier speech, and
     # the FSG search's Viterbi path without the lattice rescoring ("bestpath"), which on these

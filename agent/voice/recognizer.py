@@ -30,11 +30,11 @@ from agent.voice.config import RecognizerConfig
 from agent.voice.grammar import Grammar, NamedObject, Vocabulary, build_grammar
 from agent.voice.names import TEACHABLE_NAMES
 from agent.voice.pronounce import pronounce
+from agent.voice.trust import Segment, alignment_features
 
 log = logging.getLogger(__name__)
 
 ASK_AGAIN = "Sorry, I didn't catch that — could you say it again?"
-_NON_WORDS = ("<s>", "</s>", "<sil>", "[")  # segment words that are not speech
 _LOG_FLOOR = -745.0  # ln of the smallest double: a segment score that underflowed to 0
 
 
@@ -51,6 +51,7 @@ class Transcript:
     # whether noise was subtracted first (which centre applies): for calibration
     score: float | None = None
     denoised: bool = False
+    features: tuple[float, ...] | None = None  # agent.voice.trust.FEATURES of the alignment
 
     @property
     def ok(self) -> bool:
@@ -172,6 +173,7 @@ class Recognizer:
         self._lm: object | None = None  # the general-LM decoder, made on first need
         self._lock = threading.RLock()
         self._added: dict[str, str] = {}  # words given pronunciations at run time
+        self._phones: dict[str, int] = {}  # phones per word, for the alignment's features
         self._searches = 0
         self.vocabulary: Vocabulary | None = None
         self.grammar: Grammar | None = None
@@ -253,38 +255,46 @@ class Recognizer:
         text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
         assert self.grammar is not None
         if text and self.grammar.accepts(text):
-            score = self._aligned_score(chunks, text)
+            score, features = self._align(chunks, text)
             centre = cfg.denoised_score_centre if denoised else cfg.score_centre
-            confidence = (
-                0.0
-                if score is None
-                else 1.0 / (1.0 + math.exp(-cfg.score_slope * (score - centre)))
-            )
+            if score is None:
+                confidence = 0.0
+            elif denoised and cfg.denoised_trust is not None:
+                confidence = cfg.denoised_trust.confidence(features)
+            else:
+                confidence = 1.0 / (1.0 + math.exp(-cfg.score_slope * (score - centre)))
+            kept = None if features is None else tuple(float(f) for f in features)
             return Transcript(text, confidence, True, cfg.min_confidence, score=score,
-                              denoised=denoised)  # fmt: skip
+                              denoised=denoised, features=kept)  # fmt: skip
         guess = self._general_lm(chunks) if cfg.fallback_lm else text
         return Transcript(guess, 0.0, False, cfg.min_confidence)
 
-    def _aligned_score(self, chunks: list[np.ndarray], text: str) -> float | None:
-        """Mean acoustic log score per speech frame of `text` force-aligned to the audio
-        (None when it cannot be aligned). The FSG search's own segment scores are not used:
-        without the lattice pass (`bestpath`) it gives none."""
+    def _align(self, chunks: list[np.ndarray], text: str) -> tuple[float | None, np.ndarray | None]:
+        """`text` force-aligned to the audio: the mean acoustic log score per speech frame
+        and the alignment's `agent.voice.trust.FEATURES` (None, None when it cannot be
+        aligned). The FSG search's own segment scores are not used: without the lattice pass
+        (`bestpath`) it gives none."""
         al = self._aligner
         try:
             al.set_align_text(text)
             al.start_utt()
             al.process_raw(np.concatenate(chunks).tobytes(), False, True)
             al.end_utt()
-            frames, total = 0, 0.0
-            for seg in al.seg() or ():
-                if seg.word.startswith(_NON_WORDS):
-                    continue
-                frames += seg.end_frame - seg.start_frame + 1
-                total += math.log(seg.ascore) if seg.ascore > 0 else _LOG_FLOOR
+            segments = [
+                Segment(seg.word, seg.end_frame - seg.start_frame + 1,
+                        math.log(seg.ascore) if seg.ascore > 0 else _LOG_FLOOR)
+                for seg in al.seg() or ()
+            ]  # fmt: skip
         except RuntimeError as exc:  # a word the aligner does not know, no path found
             log.debug("could not align %r: %s", text, exc)
-            return None
-        return total / frames if frames else None
+            return None, None
+        features = alignment_features(segments, self._phone_count)
+        return (None, None) if features is None else (float(features[0]), features)
+
+    def _phone_count(self, word: str) -> int:
+        if word not in self._phones:
+            self._phones[word] = len((self._aligner.lookup_word(word) or "").split())
+        return self._phones[word]
 
     def _general_lm(self, chunks: list[np.ndarray]) -> str:
         """What the general language model hears (a guess to show, never acted on)."""
