@@ -9,7 +9,8 @@ cepstral mean of the utterance itself: `RecognizerConfig.cmn`); a running mean c
 from earlier speech made the result depend on what had been said before, and on the length of
 the leading silence. A hypothesis is trusted only when the grammar accepts the whole of it (the
 FSG search returns a partial path when it reaches no final state) and its acoustic confidence
-— the mean score per frame of the hypothesis force-aligned to the audio — is high enough;
+— the mean score per frame of the hypothesis force-aligned to the audio, or for denoised
+speech a model of the alignment's shape (`agent.voice.trust`) — is high enough;
 anything else is decoded once more with the general language model, so the person sees what
 was heard, and marked not `ok`: the agent asks again rather than guessing.
 """

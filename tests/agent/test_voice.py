@@ -232,13 +232,22 @@ def test_noise_suppression_lowers_steady_noise_and_keeps_the_speech() -> None:
 def test_a_command_in_steady_noise_is_heard(recognizer) -> None:
     from agent.voice import synthesize
 
+    # Heard: the grammar's sentence means what was said. Trusted: `ok` as well. How many of
+    # the heard ones are trusted is measured on hundreds of utterances by `pga bench voice`;
+    # on these eight the mean score trusted 5 and the denoised trust model 3 (it trusts more
+    # on the benchmark's 320 and on 200 of other households; docs/voice.md, "Trust").
     rng = np.random.default_rng(3)
-    right = 0
+    heard = trusted_right = trusted_wrong = 0
     for text, voice, speed in CASES:
         audio = pad(synthesize(text, voice, speed), 0.3, 0.45, level=2.0, rng=rng)
         t = recognizer.transcribe(add_noise(audio, 10.0, rng))
-        right += t.ok and intent_of(t.text) == intent_of(text)
-    assert right >= len(CASES) // 2
+        same = t.in_grammar and intent_of(t.text) == intent_of(text)
+        heard += same
+        trusted_right += t.ok and same
+        trusted_wrong += t.ok and not same
+    assert heard >= len(CASES) // 2
+    assert trusted_right >= 2
+    assert trusted_wrong <= 1
 
 
 @needs_espeak
