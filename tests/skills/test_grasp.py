@@ -301,7 +301,8 @@ def robot(sim_node):
         yield c
 
 
-def test_pick_put_back_and_hand_over_in_the_sim(robot: RobotClient) -> None:
+def _mug_on_the_table(robot: RobotClient):
+    """mug_01 alone on a sparse table: the camera frame, its truth and its proposal."""
     from benchmarks.common import iou
     from skills.proposals import propose
 
@@ -309,7 +310,11 @@ def test_pick_put_back_and_hand_over_in_the_sim(robot: RobotClient) -> None:
     robot.sim_place("mug_01", pose=(0.30, -0.12, 0.4))
     frame = robot.camera()
     truth = {o["name"]: o for o in robot.sim_objects(boxes=True)}["mug_01"]
-    prop = max(propose(frame), key=lambda p: iou(p.box, truth["box"]))
+    return frame, truth, max(propose(frame), key=lambda p: iou(p.box, truth["box"]))
+
+
+def test_pick_put_back_and_hand_over_in_the_sim(robot: RobotClient) -> None:
+    frame, truth, prop = _mug_on_the_table(robot)
     grasper = Grasper(robot)
     pick = grasper.pick(prop.points, scene=frame)
     held = {o["name"]: o for o in robot.sim_objects()}["mug_01"]
@@ -324,15 +329,9 @@ def test_pick_put_back_and_hand_over_in_the_sim(robot: RobotClient) -> None:
 def test_a_stop_between_two_motions_holds_back_the_next_one(robot: RobotClient) -> None:
     # "stop" landing while the next motion is being planned finds the arm still: the robot's
     # own stop has nothing to halt, so the grasper must not start that motion.
-    from benchmarks.common import iou
-    from skills.proposals import propose
     from skills.robot import MotionStopped
 
-    robot.sim_reset("sparse", 2)
-    robot.sim_place("mug_01", pose=(0.30, -0.12, 0.4))
-    frame = robot.camera()
-    truth = {o["name"]: o for o in robot.sim_objects(boxes=True)}["mug_01"]
-    prop = max(propose(frame), key=lambda p: iou(p.box, truth["box"]))
+    frame, _, prop = _mug_on_the_table(robot)
     asked: list[int] = []
 
     def should_stop() -> bool:  # the fingers' pre-shape runs; then the person says "stop"
