@@ -159,10 +159,13 @@ def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generat
     return list(listen(chunks, rec))
 
 
-def centre_for(off_topic: Sequence[float], share: float = MAX_OFF_TOPIC_ACTED) -> float:
+def centre_for(
+    off_topic: Sequence[float], share: float = MAX_OFF_TOPIC_ACTED, unscored: int = 0
+) -> float:
     """The lowest score centre at which at most `share` of the off-topic utterances' scores
-    (those the grammar took a sentence from) reach it; the lowest seen where none is scored."""
-    scores = sorted(off_topic, reverse=True)
+    (those the grammar took a sentence from) reach it; the lowest seen where none is scored.
+    `unscored`: further off-topic utterances without a score (never acted on)."""
+    scores = sorted([*off_topic, *[-math.inf] * unscored], reverse=True)
     k = int(share * len(scores))  # this many may be acted on
     return scores[k] + 1e-6 if k < len(scores) else -math.inf
 
@@ -203,7 +206,7 @@ def calibrate() -> int:
         rs = [r for r in rows if r[0] == denoised]
         off_scores = [r[3] for r in rs if r[1] and r[3] is not None]
         n_off = sum(r[1] for r in rs)
-        centre = centre_for(off_scores + [-math.inf] * (n_off - len(off_scores)))
+        centre = centre_for(off_scores, unscored=n_off - len(off_scores))
         cmds = [r for r in rs if not r[1]]
         for name, c in (("calibrated", centre), ("configured", configured)):
             trusted = [r for r in cmds if r[3] is not None and r[3] >= c]
@@ -231,7 +234,7 @@ def print_trust_model(rows: list, configured: Any) -> None:
     model = fit(np.array([r[4] for r in scored]), np.array([r[2] for r in scored]))
     off = [model.score(np.array(r[4])) for r in scored if r[1]]
     n_off = sum(r[1] for r in rows)
-    model = replace(model, threshold=centre_for(off + [-math.inf] * (n_off - len(off))))
+    model = replace(model, threshold=centre_for(off, unscored=n_off - len(off)))
     for name, m in (("fitted", model), ("configured", configured)):
         if m is None:
             print(f"denoised trust model {name}: none")
