@@ -186,8 +186,8 @@ def calibrate() -> int:
         for i, text in enumerate(CALIBRATION_OFF_TOPIC * 2)
     ]
     rng = np.random.default_rng(CALIBRATION_SEED + 1)
-    # denoised, off, right, score, alignment features
-    rows: list[tuple[bool, bool, bool, float | None, tuple[float, ...] | None]] = []
+    # denoised, off, right, score, alignment features, heard the same when decoded again
+    rows: list[tuple[bool, bool, bool, float | None, tuple[float, ...] | None, bool]] = []
     for i, (text, voice, speed, off) in enumerate(spoken):
         audio = synthesize(text, voice, speed)
         want = None if off else intent_key(text, objects, owners)
@@ -196,11 +196,11 @@ def calibrate() -> int:
             heard = stream(audio, rec, std, rng)
             scored = [t for t in heard if t.score is not None] or heard
             if not scored:  # nothing heard at all: never acted on
-                rows.append((False, off, False, None, None))
+                rows.append((False, off, False, None, None, True))
                 continue
             t = scored[0]  # the first sentence of the grammar heard in it
             right = not off and t.in_grammar and intent_key(t.text, objects, owners) == want
-            rows.append((t.denoised, off, right, t.score, t.features))
+            rows.append((t.denoised, off, right, t.score, t.features, t.rechecked is not False))
         progress(i + 1, len(spoken), "utterances")
     for denoised, configured in ((False, cfg.score_centre), (True, cfg.denoised_score_centre)):
         rs = [r for r in rows if r[0] == denoised]
@@ -224,14 +224,16 @@ def calibrate() -> int:
 def print_trust_model(rows: list, configured: Any) -> None:
     """Fit `agent.voice.trust.TrustModel` on the denoised rows of `calibrate` (right against
     everything else), its threshold the lowest at which at most `MAX_OFF_TOPIC_ACTED` of the
-    off-topic ones are acted on; print it as `RecognizerConfig.denoised_trust` takes it, and
-    what it and the configured model trust."""
+    off-topic ones are acted on — of those the second decode heard the same, when the
+    recogniser rechecks (`RecognizerConfig.recheck_over`); print it as
+    `RecognizerConfig.denoised_trust` takes it, and what it and the configured model trust."""
     from dataclasses import replace
 
     from agent.voice.trust import fit
 
-    scored = [r for r in rows if r[4] is not None]
-    model = fit(np.array([r[4] for r in scored]), np.array([r[2] for r in scored]))
+    fitted = [r for r in rows if r[4] is not None]
+    model = fit(np.array([r[4] for r in fitted]), np.array([r[2] for r in fitted]))
+    scored = [r for r in fitted if r[5]]  # the ones a confidence is computed for
     off = [model.score(np.array(r[4])) for r in scored if r[1]]
     n_off = sum(r[1] for r in rows)
     model = replace(model, threshold=centre_for(off, unscored=n_off - len(off)))

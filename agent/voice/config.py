@@ -8,11 +8,11 @@ from agent.voice.trust import TrustModel
 
 # `pga bench voice --calibrate` prints it (features: agent.voice.trust.FEATURES)
 DENOISED_TRUST = TrustModel(
-    mean=(-2.1871, -3.7847, 0.9364, 2.5941, 1.7748, 4.0926, 0.2425),
-    scale=(0.7186, 1.703, 0.6443, 0.2792, 0.4587, 1.4732, 0.121),
-    weights=(1.2192, -0.0496, -0.0976, -0.227, 0.7229, 1.0644, 0.3661),
-    bias=0.0012,
-    threshold=0.0499,
+    mean=(-2.1871, -3.7759, 0.9295, 2.5969, 1.7756, 4.0864, 0.2426),
+    scale=(0.7176, 1.697, 0.6418, 0.2816, 0.4583, 1.4799, 0.1211),
+    weights=(1.212, -0.186, -0.2796, -0.1461, 0.6908, 1.0413, 0.3803),
+    bias=0.0017,
+    threshold=-0.1082,
 )
 
 
@@ -35,9 +35,10 @@ class RecognizerConfig:
     # Denoised utterances are trusted by a logistic model over the alignment's shape instead
     # of the mean score alone (agent/voice/trust.py; None: the mean score and the centre
     # above). Fitted by `pga bench voice --calibrate` on the same held-out utterances, its
-    # threshold at the same 5 % of off-topic ones acted on: there trusted right 50 -> 68 of
-    # 120 commands, trusted wrong 17 -> 14. On plain speech the same model did worse than the
-    # mean score (95 -> 81 right), so plain speech keeps the mean score.
+    # threshold at the same 5 % of off-topic ones acted on (of those the recheck below lets
+    # through): there trusted right 50 -> 66 of 120 commands, trusted wrong 17 -> 7 (the model
+    # alone: 68 and 14). On plain speech the same model did worse than the mean score (95 ->
+    # 81 right), so plain speech keeps the mean score.
     denoised_trust: TrustModel | None = DENOISED_TRUST
     # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
     # utterance itself ("batch"), not a running estimate carried over from earlier speech, and
@@ -52,6 +53,13 @@ class RecognizerConfig:
     denoise_below_db: float | None = 20.0
     denoise_over: float = 1.5
     denoise_floor: float = 0.2
+    # A denoised hypothesis is trusted only when a second decode with this stronger
+    # subtraction hears the same sentence (None: no second decode): a command is heard the
+    # same, speech forced into the grammar often not. Chosen on the held-out utterances
+    # (seed 7, with the trust model below refitted for it): trusted wrong 14 -> 7 of 120 noisy
+    # commands, trusted right 68 -> 67; about 110 ms more decoding for noisy speech only.
+    recheck_over: float | None = 2.5
+    recheck_floor: float = 0.1
     slot_weight: float = 0.5  # grammar prior, see grammar.build_grammar
     fallback_lm: bool = True  # decode rejected speech with the general LM, to show what was heard
     dither: bool = True  # espeak and digital silence have exact zeros; dither keeps log(0) out

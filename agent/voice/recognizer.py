@@ -53,6 +53,9 @@ class Transcript:
     score: float | None = None
     denoised: bool = False
     features: tuple[float, ...] | None = None  # agent.voice.trust.FEATURES of the alignment
+    # denoised speech decoded again with stronger subtraction: whether it was heard the same
+    # (None: not rechecked)
+    rechecked: bool | None = None
 
     @property
     def ok(self) -> bool:
@@ -242,12 +245,28 @@ class Recognizer:
         """Decode a whole utterance (batch mode; the caller holds the recogniser)."""
         if not sum(len(c) for c in chunks):  # no audio at all (pocketsphinx fails on it)
             return Transcript("", 0.0, False, self.config.min_confidence)
-        pcm, denoised = self.denoised(np.concatenate(chunks))
+        raw = np.concatenate(chunks)
+        pcm, denoised = self.denoised(raw)
+        self._search(pcm)
+        result = self._result([pcm], denoised)
+        cfg = self.config
+        if denoised and result.in_grammar and cfg.recheck_over is not None:
+            # Decoded again with stronger subtraction: a command is heard the same, speech
+            # forced into the grammar often not (docs/voice.md, "Trust").
+            self._search(suppress_noise(raw, cfg.recheck_over, cfg.recheck_floor))
+            hyp = self._decoder.hyp()
+            again = " ".join(hyp.hypstr.split()) if hyp is not None else ""
+            if again != result.text:
+                result = replace(result, confidence=0.0, rechecked=False)
+            else:
+                result = replace(result, rechecked=True)
+        return result
+
+    def _search(self, pcm: np.ndarray) -> None:
         dec = self._decoder
         dec.start_utt()
         dec.process_raw(pcm.tobytes(), False, True)
         dec.end_utt()
-        return self._result([pcm], denoised)
 
     def _result(self, chunks: list[np.ndarray], denoised: bool = False) -> Transcript:
         """After end_utt: the grammar's hypothesis, scored and checked (lock held)."""

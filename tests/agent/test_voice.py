@@ -251,6 +251,31 @@ def test_a_command_in_steady_noise_is_heard(recognizer) -> None:
 
 
 @needs_espeak
+def test_a_denoised_sentence_is_trusted_only_when_heard_the_same_again(
+    recognizer, monkeypatch
+) -> None:
+    import agent.voice.recognizer as R
+    from agent.voice import synthesize
+
+    rng = np.random.default_rng(3)
+    audio = pad(synthesize("bring me my wallet", "en-us", 150), 0.3, 0.45, level=2.0, rng=rng)
+    audio = add_noise(audio, 10.0, rng)
+    first = recognizer.transcribe(audio)
+    assert first.denoised and first.in_grammar and first.rechecked is True
+
+    cfg = recognizer.config
+    assert cfg.recheck_over is not None and cfg.recheck_over != cfg.denoise_over
+
+    def silent_second_pass(pcm, over=1.5, floor=0.2):  # the second decode hears nothing
+        return suppress_noise(pcm, over, floor) if over == cfg.denoise_over else 0 * pcm
+
+    monkeypatch.setattr(R, "suppress_noise", silent_second_pass)
+    again = recognizer.transcribe(audio)
+    assert again.in_grammar  # heard as a sentence of the grammar, but not the same twice
+    assert again.rechecked is False and again.confidence == 0.0 and not again.ok
+
+
+@needs_espeak
 def test_out_of_grammar_speech_is_not_trusted(recognizer) -> None:
     from agent.voice import ASK_AGAIN, synthesize
 
