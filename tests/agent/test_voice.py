@@ -234,7 +234,8 @@ def test_a_command_in_steady_noise_is_heard(recognizer) -> None:
 
     # Heard: the grammar's sentence means what was said. Trusted: `ok` as well. How many of
     # the heard ones are trusted is measured on hundreds of utterances by `pga bench voice`;
-    # on these eight the mean score trusted 5 and the denoised trust model 3 (it trusts more
+    # on these eight the mean score trusted 5 right and 1 wrong, the denoised trust model with
+    # its second decode 3 right and none wrong (it trusts more right ones
     # on the benchmark's 320 and on 200 of other households; docs/voice.md, "Trust").
     rng = np.random.default_rng(3)
     heard = trusted_right = trusted_wrong = 0
