@@ -178,7 +178,9 @@ def calibrate() -> int:
     from agent.voice import Recognizer, RecognizerConfig, synthesize
 
     objects, owners = vocabulary()
-    cfg = RecognizerConfig(fallback_lm=False)
+    # min_confidence 0: every sentence of the grammar counts as acted on, so every denoised
+    # one gets the recogniser's second decode (`recheck_over`) and its `rechecked` answer
+    cfg = RecognizerConfig(fallback_lm=False, min_confidence=0.0)
     rec = Recognizer(objects, owners, cfg)
     cases = make_cases(CALIBRATION_UTTERANCES, objects, owners, CALIBRATION_SEED)
     spoken = [(c.text, c.voice, c.speed, False) for c in cases] + [
@@ -233,6 +235,10 @@ def print_trust_model(rows: list, configured: Any) -> None:
 
     fitted = [r for r in rows if r[4] is not None]
     model = fit(np.array([r[4] for r in fitted]), np.array([r[2] for r in fitted]))
+    r4 = lambda v: tuple(round(float(x), 4) for x in v)  # noqa: E731
+    # rounded as printed, so that the threshold below is the printed model's own
+    model = replace(model, mean=r4(model.mean), scale=r4(model.scale),
+                    weights=r4(model.weights), bias=round(model.bias, 4))  # fmt: skip
     scored = [r for r in fitted if r[5]]  # the ones a confidence is computed for
     off = [model.score(np.array(r[4])) for r in scored if r[1]]
     n_off = sum(r[1] for r in rows)
@@ -248,11 +254,11 @@ def print_trust_model(rows: list, configured: Any) -> None:
             f"{sum(not r[2] and not r[1] for r in trusted)}; off-topic acted on "
             f"{sum(r[1] for r in trusted)} of {n_off}"
         )
-    r4 = lambda v: tuple(round(float(x), 4) for x in v)  # noqa: E731
+    t = model.threshold  # printed rounded up, never below what was calibrated
+    threshold = math.ceil(t * 1e6) / 1e6 if math.isfinite(t) else t
     print(
-        f"TrustModel(mean={r4(model.mean)}, scale={r4(model.scale)},\n"
-        f"           weights={r4(model.weights)}, bias={model.bias:.4f}, "
-        f"threshold={model.threshold:.4f})"
+        f"TrustModel(mean={model.mean}, scale={model.scale},\n"
+        f"           weights={model.weights}, bias={model.bias}, threshold={threshold})"
     )
 
 

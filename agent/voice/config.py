@@ -12,7 +12,7 @@ DENOISED_TRUST = TrustModel(
     scale=(0.7176, 1.697, 0.6418, 0.2816, 0.4583, 1.4799, 0.1211),
     weights=(1.212, -0.186, -0.2796, -0.1461, 0.6908, 1.0413, 0.3803),
     bias=0.0017,
-    threshold=-0.1082,
+    threshold=-0.10769,
 )
 
 
@@ -36,7 +36,7 @@ class RecognizerConfig:
     # of the mean score alone (agent/voice/trust.py; None: the mean score and the centre
     # above). Fitted by `pga bench voice --calibrate` on the same held-out utterances, its
     # threshold at the same 5 % of off-topic ones acted on (of those the recheck below lets
-    # through): there trusted right 50 -> 66 of 120 commands, trusted wrong 17 -> 7 (the model
+    # through): there trusted right 50 -> 67 of 120 commands, trusted wrong 17 -> 7 (the model
     # alone: 68 and 14). On plain speech the same model did worse than the mean score (95 ->
     # 81 right), so plain speech keeps the mean score.
     denoised_trust: TrustModel | None = DENOISED_TRUST

@@ -135,6 +135,12 @@ def speech_span(pcm: np.ndarray) -> np.ndarray:
     return np.concatenate(found) if found else pcm
 
 
+def _hypothesis(decoder) -> str:
+    """The decoder's best hypothesis after end_utt, its words single-spaced ("" for none)."""
+    hyp = decoder.hyp()
+    return " ".join(hyp.hypstr.split()) if hyp is not None else ""
+
+
 def _with_time(t: Transcript, seconds: float) -> Transcript:
     return replace(t, decode_s=seconds)
 
@@ -250,13 +256,12 @@ class Recognizer:
         self._search(pcm)
         result = self._result([pcm], denoised)
         cfg = self.config
-        if denoised and result.in_grammar and cfg.recheck_over is not None:
+        if denoised and result.ok and cfg.recheck_over is not None:
             # Decoded again with stronger subtraction: a command is heard the same, speech
-            # forced into the grammar often not (docs/voice.md, "Trust").
+            # forced into the grammar often not (docs/voice.md, "Trust"). Only what would be
+            # acted on: the recheck can take trust away, never give it.
             self._search(suppress_noise(raw, cfg.recheck_over, cfg.recheck_floor))
-            hyp = self._decoder.hyp()
-            again = " ".join(hyp.hypstr.split()) if hyp is not None else ""
-            if again != result.text:
+            if _hypothesis(self._decoder) != result.text:
                 result = replace(result, confidence=0.0, rechecked=False)
             else:
                 result = replace(result, rechecked=True)
@@ -271,8 +276,7 @@ class Recognizer:
     def _result(self, chunks: list[np.ndarray], denoised: bool = False) -> Transcript:
         """After end_utt: the grammar's hypothesis, scored and checked (lock held)."""
         cfg, dec = self.config, self._decoder
-        hyp = dec.hyp()
-        text = " ".join(hyp.hypstr.split()) if hyp is not None else ""
+        text = _hypothesis(dec)
         assert self.grammar is not None
         if text and self.grammar.accepts(text):
             score, features = self._align(chunks, text)
@@ -328,5 +332,4 @@ class Recognizer:
         lm.start_utt()  # type: ignore[attr-defined]
         lm.process_raw(np.concatenate(chunks).tobytes(), False, True)  # type: ignore[attr-defined]
         lm.end_utt()  # type: ignore[attr-defined]
-        hyp = lm.hyp()  # type: ignore[attr-defined]
-        return " ".join(hyp.hypstr.split()) if hyp is not None else ""
+        return _hypothesis(lm)
