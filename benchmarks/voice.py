@@ -214,7 +214,7 @@ def calibrate() -> int:
             trusted = [r for r in cmds if r[3] is not None and r[3] >= c]
             acted = sum(x >= c for x in off_scores)
             print(
-                f"{'denoised' if denoised else 'plain':>8} {name}: centre {c:.3f}: "
+                f"{'denoised' if denoised else 'plain':>8} {name}: centre {c:.4f}: "
                 f"{len(cmds)} commands, trusted right {sum(r[2] for r in trusted)}, "
                 f"trusted wrong {sum(not r[2] for r in trusted)}; "
                 f"off-topic acted on {acted} of {n_off}"

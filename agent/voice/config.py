@@ -28,8 +28,9 @@ class RecognizerConfig:
     # uses seed 0), clean and at 10 dB SNR: the lowest centre at which at most 5 % of the
     # off-topic utterances are acted on, for utterances decoded as they are and for denoised
     # ones (subtraction brings every frame closer to the model, right or wrong). Recalibrated
-    # after the beam change below: the old centres (-3.0, -2.25) let 6 and 5 of the 48 through.
-    score_centre: float = -2.96
+    # after the beam change below: the old centres (-3.0, -2.25) let 6 and 5 of the 48 through;
+    # and after `topn` 8 (below): -2.96 -> -3.038, trusted right 94 -> 99 of 120 clean.
+    score_centre: float = -3.038
     denoised_score_centre: float = -1.97
     score_slope: float = 3.0
     # Denoised utterances are trusted by a logistic model over the alignment's shape instead
@@ -37,8 +38,9 @@ class RecognizerConfig:
     # above). Fitted by `pga bench voice --calibrate` on the same held-out utterances, its
     # threshold at the same 5 % of off-topic ones acted on (of those the recheck below lets
     # through): there trusted right 50 -> 67 of 120 commands, trusted wrong 17 -> 7 (the model
-    # alone: 68 and 14). On plain speech the same model did worse than the mean score (95 ->
-    # 81 right), so plain speech keeps the mean score.
+    # alone: 68 and 14; with `topn` 8 below, 67 and 9 — a refit did no better). On plain
+    # speech the same model did worse than the mean score (95 -> 81 right), so plain speech
+    # keeps the mean score.
     denoised_trust: TrustModel | None = DENOISED_TRUST
     # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
     # utterance itself ("batch"), not a running estimate carried over from earlier speech, and
@@ -72,8 +74,12 @@ class RecognizerConfig:
     # from 87.5 % to 88.3 % clean and 68.3 % to 71.7 % at 10 dB SNR (p90 decode 157 -> 191 ms);
     # 1e-48 and 1e-70 did no better (docs/voice.md, "Beams").
     beam: float = 1e-60
-    # extra pocketsphinx Decoder options, e.g. (("maxhmmpf", -1),)
-    decoder_options: tuple[tuple[str, float | int | bool | str], ...] = ()
+    # Extra pocketsphinx options of the grammar search (not the aligner), e.g. (("maxhmmpf",
+    # -1),). `topn`: Gaussians per codebook scored for each frame (stock 4). On held-out
+    # utterances 8 took "heard right" from 104 to 107 of 120 clean (seed 7) and 169 to 174 of
+    # 200 (seed 11), at 10 dB SNR 94 -> 96 of 120, for about 15 ms more decoding at p90; 16
+    # did no better than 8 and cost twice that (docs/voice.md, "Decoding").
+    decoder_options: tuple[tuple[str, float | int | bool | str], ...] = (("topn", 8),)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_confidence <= 1.0:

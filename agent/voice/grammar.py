@@ -135,6 +135,11 @@ class Grammar:
         return self.sentence.fullmatch(" ".join(text.split())) is not None
 
 
+def _weight(w: float) -> str:
+    """A JSGF weight: plain decimals (pocketsphinx's parser takes no exponent, as "1.2e+04")."""
+    return f"{w:.6f}".rstrip("0").rstrip(".") or "0"
+
+
 def _alt(items: Iterable[str]) -> str:
     return " | ".join(items)
 
@@ -171,7 +176,7 @@ def _factored(
             continue
         members = [i for i, _ in openings]
         name = f"lead{sum(r.startswith('lead') for r in rules)}"
-        rules[name] = _alt(f"/{weights[i]:.4g}/ {lead}" for i, lead in openings)
+        rules[name] = _alt(f"/{_weight(weights[i])}/ {lead}" for i, lead in openings)
         out.append((f"<{name}> {slot} {tail}".strip(), sum(weights[i] for i in members)))
         merged.update(members)
     out += [
@@ -235,7 +240,9 @@ def build_grammar(
             regexes.append(
                 "".join(regex_parts[p] if i % 2 else re.escape(p) for i, p in enumerate(pieces))
             )
-    rules["command"] = _alt(f"/{w:.4g}/ ( {s} )" for s, w in _factored(sentences, weights, rules))
+    rules["command"] = _alt(
+        f"/{_weight(w)}/ ( {s} )" for s, w in _factored(sentences, weights, rules)
+    )
     lines = ["#JSGF V1.0;", "grammar pga;", "public <utterance> = <command>;"]
     lines += [f"<{name}> = {body};" for name, body in rules.items()]
     words = {

@@ -86,6 +86,23 @@ def test_empty_memory_still_builds_a_grammar() -> None:
     assert not g.accepts("this is sam")  # no owners: no identify forms
 
 
+def test_grammar_weights_are_plain_decimals_pocketsphinx_parses() -> None:
+    # slot_weight 1 gives priors over 10^4: "1.2e+04" broke pocketsphinx's JSGF parser
+    from pocketsphinx import Decoder
+
+    from agent.voice.names import TEACHABLE_NAMES
+
+    g = build_grammar(Vocabulary.of(KNOWN, OWNERS, TEACHABLE_NAMES), slot_weight=1.0)
+    weights = re.findall(r"/([^/ ]+)/", g.jsgf)
+    assert weights and all(re.fullmatch(r"\d+(\.\d+)?", w) for w in weights)
+    assert max(float(w) for w in weights) > 1e4
+    dec = Decoder(lm=None, loglevel="FATAL")
+    for word in g.words:
+        if dec.lookup_word(word) is None:
+            dec.add_word(word, "AH", False)
+    dec.add_jsgf_string("cmd", g.jsgf)  # raises ValueError when it cannot parse it
+
+
 def test_ipa_maps_to_arpabet() -> None:
     assert ipa_to_arpabet("dʒˈɒkəvˌɪtʃ") == ["JH", "AA", "K", "AH", "V", "IH", "CH"]
     assert ipa_to_arpabet("w\u200dˈɔː\u200dl\u200dɪ\u200dt") == ["W", "AO", "L", "IH", "T"]
