@@ -38,9 +38,8 @@ class RecognizerConfig:
     # above). Fitted by `pga bench voice --calibrate` on the same held-out utterances, its
     # threshold at the same 5 % of off-topic ones acted on (of those the recheck below lets
     # through): there trusted right 50 -> 67 of 120 commands, trusted wrong 17 -> 7 (the model
-    # alone: 68 and 14; with `topn` 8 below, 67 and 9 — a refit did no better). On plain
-    # speech the same model did worse than the mean score (95 -> 81 right), so plain speech
-    # keeps the mean score.
+    # alone: 68 and 14). On plain speech the same model did worse than the mean score (95 ->
+    # 81 right), so plain speech keeps the mean score.
     denoised_trust: TrustModel | None = DENOISED_TRUST
     # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
     # utterance itself ("batch"), not a running estimate carried over from earlier speech, and
@@ -74,18 +73,25 @@ class RecognizerConfig:
     # from 87.5 % to 88.3 % clean and 68.3 % to 71.7 % at 10 dB SNR (p90 decode 157 -> 191 ms);
     # 1e-48 and 1e-70 did no better (docs/voice.md, "Beams").
     beam: float = 1e-60
-    # Extra pocketsphinx options of the grammar search (not the aligner), e.g. (("maxhmmpf",
-    # -1),). `topn`: Gaussians per codebook scored for each frame (stock 4). On held-out
-    # utterances 8 took "heard right" from 104 to 107 of 120 clean (seed 7) and 169 to 174 of
-    # 200 (seed 11), at 10 dB SNR 94 -> 96 of 120, for about 15 ms more decoding at p90; 16
-    # did no better than 8 and cost twice that (docs/voice.md, "Decoding").
-    decoder_options: tuple[tuple[str, float | int | bool | str], ...] = (("topn", 8),)
+    # Gaussians per codebook the grammar search scores for each frame (pocketsphinx's stock
+    # 4), for speech as it is and for denoised speech. On held-out utterances 8 took "heard
+    # right" from 104 to 107 of 120 clean (seed 7) and 169 to 174 of 200 (seed 11), for about
+    # 15 ms more at p90; 16 did no better. Denoised speech gained 2 of 120 and is decoded
+    # twice (`recheck_over`): with 8 there the benchmark's p90 went 265 -> 307 ms (the target
+    # is 300), so it keeps 4 — and the trust model calibrated for it.
+    topn: int = 8
+    denoised_topn: int = 4
+    # extra pocketsphinx options of the grammar search (not the aligner), e.g. (("maxhmmpf",
+    # -1),)
+    decoder_options: tuple[tuple[str, float | int | bool | str], ...] = ()
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_confidence <= 1.0:
             raise ValueError(f"min_confidence must be in [0, 1], not {self.min_confidence}")
         if self.score_slope <= 0:
             raise ValueError("score_slope must be positive")
+        if self.topn < 1 or self.denoised_topn < 1:
+            raise ValueError("topn and denoised_topn must be at least 1")
         if not 0.0 < self.beam < 1.0:
             raise ValueError(f"beam must be in (0, 1), not {self.beam}")
         if self.cmn not in ("batch", "live", "none"):

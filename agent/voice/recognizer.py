@@ -100,7 +100,7 @@ class Utterance:
         try:
             if self._live:
                 rec._decoder.end_utt()
-                result = rec._result(self._chunks)
+                result = rec._result(rec._decoder, self._chunks)
             else:
                 result = rec._decode(self._chunks)
         finally:
@@ -158,18 +158,28 @@ class Recognizer:
         from pocketsphinx import Decoder, set_loglevel
 
         set_loglevel("FATAL")
-        self.config = config or RecognizerConfig()
-        self._decoder = Decoder(
-            samprate=SAMPLE_RATE,
-            lm=None,
-            dither=self.config.dither,
-            cmn=self.config.cmn,
-            bestpath=self.config.bestpath,
-            beam=self.config.beam,
-            pbeam=self.config.beam,
-            wbeam=self.config.beam,
-            loglevel="FATAL",  # "final result does not match the grammar": handled below
-            **dict(self.config.decoder_options),
+        self.config = cfg = config or RecognizerConfig()
+
+        def search(topn: int):
+            return Decoder(
+                samprate=SAMPLE_RATE,
+                lm=None,
+                dither=cfg.dither,
+                cmn=cfg.cmn,
+                bestpath=cfg.bestpath,
+                beam=cfg.beam,
+                pbeam=cfg.beam,
+                wbeam=cfg.beam,
+                topn=topn,
+                loglevel="FATAL",  # "final result does not match the grammar": handled below
+                **dict(cfg.decoder_options),
+            )
+
+        # The grammar search: one for speech as it is, one for denoised speech (and its second
+        # decode) when their `topn` differs (RecognizerConfig.topn).
+        self._decoder = search(cfg.topn)
+        self._denoised_decoder = (
+            self._decoder if cfg.denoised_topn == cfg.topn else search(cfg.denoised_topn)
         )
         # Forced alignment for the confidence: its own decoder, with the lattice pass (the
         # segment scores need it) and the same normalisation.
@@ -198,21 +208,22 @@ class Recognizer:
             return False
         grammar = build_grammar(vocabulary, self.config.slot_weight)
         with self._lock:
-            dec = self._decoder
-            new = pronounce(sorted(grammar.words), dec.lookup_word)
-            for word, phones in new.items():
-                dec.add_word(word, phones, False)
-                self._aligner.add_word(word, phones, False)
+            searches = list({id(d): d for d in (self._decoder, self._denoised_decoder)}.values())
+            new = pronounce(sorted(grammar.words), self._decoder.lookup_word)
+            for dec in [*searches, self._aligner]:
+                for word, phones in new.items():
+                    dec.add_word(word, phones, False)
             self._added.update(new)
             if new:
                 log.info("pronunciations added: %s", ", ".join(f"{w}={p}" for w, p in new.items()))
             old = f"cmd{self._searches}" if self._searches else None
             self._searches += 1
             name = f"cmd{self._searches}"
-            dec.add_jsgf_string(name, grammar.jsgf)
-            dec.activate_search(name)
-            if old is not None:
-                dec.remove_search(old)
+            for dec in searches:
+                dec.add_jsgf_string(name, grammar.jsgf)
+                dec.activate_search(name)
+                if old is not None:
+                    dec.remove_search(old)
             self.vocabulary, self.grammar = vocabulary, grammar
         return True
 
@@ -253,29 +264,30 @@ class Recognizer:
             return Transcript("", 0.0, False, self.config.min_confidence)
         raw = np.concatenate(chunks)
         pcm, denoised = self.denoised(raw)
-        self._search(pcm)
-        result = self._result([pcm], denoised)
+        dec = self._denoised_decoder if denoised else self._decoder
+        self._search(dec, pcm)
+        result = self._result(dec, [pcm], denoised)
         cfg = self.config
         if denoised and result.ok and cfg.recheck_over is not None:
             # Decoded again with stronger subtraction: a command is heard the same, speech
             # forced into the grammar often not (docs/voice.md, "Trust"). Only what would be
             # acted on: the recheck can take trust away, never give it.
-            self._search(suppress_noise(raw, cfg.recheck_over, cfg.recheck_floor))
-            if _hypothesis(self._decoder) != result.text:
+            self._search(dec, suppress_noise(raw, cfg.recheck_over, cfg.recheck_floor))
+            if _hypothesis(dec) != result.text:
                 result = replace(result, confidence=0.0, rechecked=False)
             else:
                 result = replace(result, rechecked=True)
         return result
 
-    def _search(self, pcm: np.ndarray) -> None:
-        dec = self._decoder
+    @staticmethod
+    def _search(dec, pcm: np.ndarray) -> None:
         dec.start_utt()
         dec.process_raw(pcm.tobytes(), False, True)
         dec.end_utt()
 
-    def _result(self, chunks: list[np.ndarray], denoised: bool = False) -> Transcript:
-        """After end_utt: the grammar's hypothesis, scored and checked (lock held)."""
-        cfg, dec = self.config, self._decoder
+    def _result(self, dec, chunks: list[np.ndarray], denoised: bool = False) -> Transcript:
+        """After `dec`'s end_utt: its hypothesis, scored and checked (lock held)."""
+        cfg = self.config
         text = _hypothesis(dec)
         assert self.grammar is not None
         if text and self.grammar.accepts(text):
