@@ -165,6 +165,26 @@ def test_names_missing_from_the_dictionary_get_pronunciations(recognizer) -> Non
     recognizer.update_vocabulary(KNOWN, OWNERS)
 
 
+@needs_espeak
+def test_a_new_name_is_heard_in_noise_too() -> None:
+    # speech as it is and denoised speech have their own searches (RecognizerConfig.topn and
+    # denoised_topn): a vocabulary update must reach both
+    from agent.voice import Recognizer, RecognizerConfig, synthesize
+
+    cfg = RecognizerConfig(topn=8, denoised_topn=4, fallback_lm=False)
+    rec = Recognizer(KNOWN, OWNERS, cfg)
+    rec.update_vocabulary([KnownObject(1, "Alex", "zebra lamp")], OWNERS)
+    rng = np.random.default_rng(5)
+    heard = []
+    for voice in ("en-us", "en+f2", "en-us+f3"):
+        audio = pad(synthesize("get my zebra lamp", voice, 150), 0.3, 0.45, level=2.0, rng=rng)
+        t = rec.transcribe(add_noise(audio, 10.0, rng))
+        assert t.denoised
+        heard.append(t.text)
+    # "zebra" is in no sentence of the old grammar; noise makes every single hearing uncertain
+    assert any("zebra" in h for h in heard), heard
+
+
 # Measured on this grammar (pga bench voice has the full numbers): espeak-ng speech is heard
 # right about two times in three; so these tests check that what is *trusted* is right and
 # that most of each set is heard, not that every utterance is.
