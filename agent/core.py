@@ -27,6 +27,10 @@ STILL_SPEED = 0.02  # [rad/s] joint speed below which a stopped arm counts as at
 STILL_TIMEOUT = 2.0  # [s] how long a restart waits for the stopped arm to come to rest
 RECOVERY_GRACE_S = 8.0  # [s] a node that is back may take this long to answer again
 RECOVERY_RETRY_S = 0.5  # [s] between tries of the recovery in that time
+# [s] A node's token can go and come back within milliseconds when its link is re-established
+# (a node resumed after hanging: its old link is torn down just after it is back). A turn
+# that finds the robot gone this soon after it went waits until then before refusing.
+RECONNECT_GRACE_S = 2.0
 LOST_ROBOT = (
     "I've lost contact with the robot, so I stopped. I'll move the arm home when it's back."
 )
@@ -45,6 +49,20 @@ class AgentConfig:
     hand_over: bool = True  # fetch ends on the handover tray (else the object is put back)
     seed: int = 0
     extra: dict = field(default_factory=dict)
+
+
+def robot_there(robot, robot_lost: str | None) -> bool:
+    """Whether the robot node is there: its client's liveliness, or without one the agent's
+    own flag (`robot_lost`). A node whose token went less than RECONNECT_GRACE_S ago is given
+    until then to come back (a `make test` run hit that flap in the hang fault test)."""
+    if not hasattr(robot, "alive"):
+        return robot_lost is None
+    lost_at = getattr(robot, "lost_at", None)
+    while not robot.alive:
+        if lost_at is None or time.monotonic() > lost_at + RECONNECT_GRACE_S:
+            return False
+        time.sleep(0.02)
+    return True
 
 
 class Agent:
@@ -168,7 +186,7 @@ class Agent:
         # The client's liveliness is the truth: it is set before the listeners run, so just
         # after the node came back `robot_lost` may still be set for a moment (the callback
         # that clears it has not run yet) — that is no reason to refuse the turn.
-        if not getattr(self.robot, "alive", self.robot_lost is None):
+        if not robot_there(self.robot, self.robot_lost):
             raise RobotUnavailable(
                 "I've lost contact with the robot — is it switched on? I'll carry on when it's back"
             )

@@ -79,6 +79,7 @@ class RobotClient:
         self.session = session
         self._zenoh = zenoh
         self._alive = threading.Event()
+        self.lost_at: float | None = None  # [s, monotonic] when the token last went away
         self._latest: P.RobotState | None = None
         self._latest_lock = threading.Lock()
         self._description: dict | None = None
@@ -112,6 +113,7 @@ class RobotClient:
         if alive:
             self._alive.set()
         else:
+            self.lost_at = time.monotonic()
             self._alive.clear()
         for fn in list(self._listeners):
             try:

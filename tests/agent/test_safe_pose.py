@@ -118,3 +118,32 @@ def test_a_robot_that_is_back_is_used_before_the_back_callback_ran() -> None:
     agent.robot_lost = "stopped answering"
     with pytest.raises(RobotUnavailable):
         Agent.ensure_robot(agent)  # type: ignore[arg-type]
+
+
+def test_a_robot_whose_link_flaps_is_waited_for_a_moment(monkeypatch) -> None:
+    """A node resumed after hanging: its old link is torn down just after it is back, so its
+    token goes and returns within milliseconds. A turn in that gap waits instead of telling
+    the person the robot is gone; a robot gone for longer is refused at once."""
+    import threading
+    import time
+
+    import agent.core as core
+    from skills.robot import RobotUnavailable
+
+    robot = SimpleNamespace(alive=False, lost_at=time.monotonic())
+    agent = SimpleNamespace(robot=robot, robot_lost=None, _needs_recovery=False)
+    threading.Timer(0.2, lambda: setattr(robot, "alive", True)).start()
+    t0 = time.monotonic()
+    assert Agent.ensure_robot(agent) is None  # type: ignore[arg-type]
+    assert 0.15 < time.monotonic() - t0 < core.RECONNECT_GRACE_S
+
+    robot.alive, robot.lost_at = False, time.monotonic() - core.RECONNECT_GRACE_S - 1.0
+    t0 = time.monotonic()
+    with pytest.raises(RobotUnavailable):
+        Agent.ensure_robot(agent)  # type: ignore[arg-type]
+    assert time.monotonic() - t0 < 0.1  # gone for a while: no wait
+
+    monkeypatch.setattr(core, "RECONNECT_GRACE_S", 0.2)
+    robot.lost_at = time.monotonic()  # just gone, and it does not come back
+    with pytest.raises(RobotUnavailable):
+        Agent.ensure_robot(agent)  # type: ignore[arg-type]
