@@ -59,6 +59,19 @@ CALIBRATION_OFF_TOPIC = (
     "the kids are at school", "can you hear me", "i need a coffee", "close the curtains",
     "that was a long day", "what is on television", "water the plants", "thank you so much",
     "lock the front door", "my back hurts today", "the bus is late again", "goodnight",
+    # added in the tenth session: 24 phrases made the 5 % tail the third-highest of 48 scores
+    "put the kettle on", "did you feed the dog", "the game starts at eight",
+    "let's go for a walk", "it's really cold in here", "who left the door open",
+    "we need to buy bread", "the baby is finally asleep", "what are we doing this weekend",
+    "grandma is coming on sunday", "i love this song", "can we eat at seven",
+    "the washing machine is done", "hurry up we are late", "i'm going to bed now",
+    "that movie was great", "pass the salt please", "the garden looks lovely",
+    "have you seen the news", "my head hurts a little", "let me think about it",
+    "see you tomorrow", "how was school today", "the heating is broken",
+    "i'll be back in ten minutes", "did anyone call", "we should paint the kitchen",
+    "the neighbours are noisy", "it smells like rain", "happy birthday",
+    "turn left at the corner", "the train was delayed", "put on your shoes",
+    "dinner is ready", "i don't feel like cooking", "what a beautiful morning",
 )  # fmt: skip
 MAX_OFF_TOPIC_ACTED = 0.05  # the centre: the lowest at which at most this share is acted on
 

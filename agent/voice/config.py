@@ -8,11 +8,11 @@ from agent.voice.trust import TrustModel
 
 # `pga bench voice --calibrate` prints it (features: agent.voice.trust.FEATURES)
 DENOISED_TRUST = TrustModel(
-    mean=(-2.1871, -3.7759, 0.9295, 2.5969, 1.7756, 4.0864, 0.2426),
-    scale=(0.7176, 1.697, 0.6418, 0.2816, 0.4583, 1.4799, 0.1211),
-    weights=(1.212, -0.186, -0.2796, -0.1461, 0.6908, 1.0413, 0.3803),
-    bias=0.0017,
-    threshold=-0.10769,
+    mean=(-2.4654, -4.1718, 1.008, 2.6198, 1.7604, 4.0606, 0.2541),
+    scale=(0.8392, 1.983, 0.7495, 0.3233, 0.4124, 1.3211, 0.1144),
+    weights=(1.5795, 0.1091, 0.0098, -0.3351, 0.6498, 0.886, 0.1835),
+    bias=-0.9772,
+    threshold=-0.136761,
 )
 
 
@@ -23,23 +23,25 @@ class RecognizerConfig:
     # Confidence is a logistic of the mean acoustic log score per speech frame of the
     # hypothesis force-aligned to the utterance (pocketsphinx scores are relative to the best
     # senone of each frame, so 0 is a perfect fit). Centres from `pga bench voice
-    # --calibrate`: 120 utterances of `benchmarks.voice.make_cases(..., seed=7)` and 48 of
-    # off-topic phrases that are not the benchmark's (`CALIBRATION_OFF_TOPIC`; the benchmark
-    # uses seed 0), clean and at 10 dB SNR: the lowest centre at which at most 5 % of the
-    # off-topic utterances are acted on, for utterances decoded as they are and for denoised
-    # ones (subtraction brings every frame closer to the model, right or wrong). Recalibrated
-    # after the beam change below: the old centres (-3.0, -2.25) let 6 and 5 of the 48 through;
-    # and after `topn` 8 (below): -2.96 -> -3.038, trusted right 94 -> 99 of 120 clean.
-    score_centre: float = -3.038
-    denoised_score_centre: float = -1.97
+    # --calibrate`: 120 utterances of `benchmarks.voice.make_cases(..., seed=7)` and 120 of
+    # off-topic phrases that are not the benchmark's (`CALIBRATION_OFF_TOPIC`, 60 spoken
+    # twice; the benchmark uses seed 0), clean and at 10 dB SNR: the lowest centre at which at
+    # most 5 % of the off-topic utterances are acted on, for utterances decoded as they are and
+    # for denoised ones (subtraction brings every frame closer to the model, right or wrong).
+    # Recalibrated after the beam change below (the old centres, -3.0 and -2.25, let 6 and 5
+    # of 48 through), after `topn` 8 (-2.96 -> -3.038: trusted right 94 -> 99 of 120 clean)
+    # and with 60 off-topic phrases instead of 24 (-3.038 -> -3.111: 6 of 121 acted on).
+    score_centre: float = -3.111
+    denoised_score_centre: float = -1.848
     score_slope: float = 3.0
     # Denoised utterances are trusted by a logistic model over the alignment's shape instead
     # of the mean score alone (agent/voice/trust.py; None: the mean score and the centre
     # above). Fitted by `pga bench voice --calibrate` on the same held-out utterances, its
     # threshold at the same 5 % of off-topic ones acted on (of those the recheck below lets
-    # through): there trusted right 50 -> 67 of 120 commands, trusted wrong 17 -> 7 (the model
-    # alone: 68 and 14). On plain speech the same model did worse than the mean score (95 ->
-    # 81 right), so plain speech keeps the mean score.
+    # through): with 48 off-topic utterances, trusted right 50 -> 67 of 120 commands, trusted
+    # wrong 17 -> 7 (the model alone: 68 and 14); with 120 that model let 9 through, the refit
+    # 5, trusting 62 right and 8 wrong. On plain speech the same model did worse than the mean
+    # score (95 -> 81 right), so plain speech keeps the mean score.
     denoised_trust: TrustModel | None = DENOISED_TRUST
     # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
     # utterance itself ("batch"), not a running estimate carried over from earlier speech, and
