@@ -28,6 +28,9 @@ from agent.phrases import HELP, owner_phrase, place_words, teach_summary
 log = logging.getLogger(__name__)
 
 BACKGROUND_WAIT_S = 120.0  # [s] a turn waits this long for background re-learning to finish
+# what a command heard unsurely (`handle(unsure=True)`) is confirmed for first: it would move
+# the arm or change the memory
+CONFIRM_HEARD = ("fetch", "teach", "forget", "rename", "correct")
 
 
 class State(StrEnum):
@@ -72,7 +75,10 @@ class DialogueManager:
         self.notices: list[str] = []  # said before the next reply (e.g. after a crash)
 
     # -- the turn ----------------------------------------------------------------------------
-    def handle(self, text: str, speaker: str | None = None) -> list[Reply]:
+    def handle(self, text: str, speaker: str | None = None, unsure: bool = False) -> list[Reply]:
+        """One turn. `unsure`: the words were heard, not typed, and not clearly
+        (`agent.voice.Transcript.unsure`): a command that would move the arm or change the
+        memory is asked about first ("Did you say …?") and done on "yes"."""
         from agent.intents import parse
 
         if speaker:
@@ -100,6 +106,8 @@ class DialogueManager:
             self.last_intent = intent
             if intent is None:
                 return self._say([failure])
+            if unsure and self.pending is None and str(intent.kind) in CONFIRM_HEARD:
+                return self._say(self._confirm_heard(intent))
             try:
                 lines = self._dispatch(intent)
             except Exception as exc:  # noqa: BLE001 - a failed turn is said, never raised
@@ -108,6 +116,14 @@ class DialogueManager:
         finally:
             self._lock.release()
             self._status()
+
+    def _confirm_heard(self, intent) -> list[str]:
+        def yes() -> list[str]:
+            return self._dispatch(intent)
+
+        self.pending = Pending(on_yes=yes, on_no=lambda: ["OK — please say it again."])
+        self.state = State.CONFIRMING
+        return [f"Did you say “{intent.text}”?"]
 
     def _wait_for_background(self) -> bool:
         """When the lock is held by background learning (not by another person's request),

@@ -142,9 +142,10 @@ class AgentService:
             self.dialogue.notices.append(said)
 
     # -- turns -------------------------------------------------------------------------------
-    def say(self, text: str, speaker: str | None = None):
+    def say(self, text: str, speaker: str | None = None, unsure: bool = False):
+        """One turn (`DialogueManager.handle`; `unsure`: heard, not clearly)."""
         assert self.dialogue is not None, "the service is not started"
-        return self.dialogue.handle(text, speaker)
+        return self.dialogue.handle(text, speaker, unsure=unsure)
 
     def stop(self) -> None:
         if self.dialogue is not None:

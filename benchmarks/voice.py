@@ -10,6 +10,9 @@ at 10 dB SNR over the whole stream.
 A command counts as right when the transcript is `ok` and the intent parser gives the same
 intent kind, question, object and owner for it as for the text that was spoken. A transcript
 that is not `ok` makes the agent ask again: a miss, but not a wrong action (counted apart).
+A trusted action (fetch, teach, forget, rename, correct) under `RecognizerConfig.confirm_below`
+is asked about first ("Did you say …?"): counted as right or wrong as above, and apart as
+*confirmed first*; *wrong unconfirmed* is what is wrong and done without asking.
 Latency: from the last chunk fed (the end of the endpointer's tail) to the final hypothesis.
 Speech outside the grammar ("play some music") is decoded too: the share rejected is reported.
 """
@@ -288,6 +291,7 @@ def main(argv: Sequence[str]) -> int:
     if args.calibrate:
         return calibrate()
 
+    from agent.dialogue import CONFIRM_HEARD
     from agent.voice import Recognizer, RecognizerConfig, synthesize
 
     objects, owners = vocabulary()
@@ -310,7 +314,10 @@ def main(argv: Sequence[str]) -> int:
             heard = stream(audio, rec, std, rng)
             ok = [t for t in heard if t.ok]
             t = ok[0] if ok else (heard[0] if heard else None)
-            right = bool(ok) and intent_key(ok[0].text, objects, owners) == want
+            got = intent_key(ok[0].text, objects, owners) if ok else None
+            right = got == want
+            # the agent asks "Did you say …?" first (agent.dialogue.CONFIRM_HEARD)
+            confirm = bool(ok) and ok[0].unsure and got is not None and got[0] in CONFIRM_HEARD
             rows.append(
                 {
                     "cond": cond,
@@ -322,6 +329,7 @@ def main(argv: Sequence[str]) -> int:
                     "ok": bool(ok),
                     "confidence": round(t.confidence, 3) if t else 0.0,
                     "right": right,
+                    "confirm": confirm,
                     "segments": len(heard),
                     "decode_ms": round(1000 * t.decode_s, 2) if t else None,
                 }
@@ -343,6 +351,9 @@ def main(argv: Sequence[str]) -> int:
         wrong = sum(r["ok"] and not r["right"] for r in rs)
         metrics[f"wrong_action_rate_{cond}"] = round(wrong / len(rs), 4)
         metrics[f"asked_again_rate_{cond}"] = round(sum(not r["ok"] for r in rs) / len(rs), 4)
+        metrics[f"confirmed_first_rate_{cond}"] = round(sum(r["confirm"] for r in rs) / len(rs), 4)
+        unasked = sum(r["ok"] and not r["right"] and not r["confirm"] for r in rs)
+        metrics[f"wrong_unconfirmed_rate_{cond}"] = round(unasked / len(rs), 4)
     for kind in ("teach", "inspect", "fetch"):
         rs = [r for r in rows if r["kind"] == kind]
         metrics[f"accuracy_{kind}"] = round(sum(r["right"] for r in rs) / max(1, len(rs)), 4)
@@ -377,7 +388,10 @@ def main(argv: Sequence[str]) -> int:
         f"endpointer, clean and with white noise at {SNR_DB:g} dB SNR. Right = transcript "
         "trusted and the intent parser gives the same intent, question, object and owner as for "
         "the spoken text; *asked again* = transcript not trusted (the agent asks again); *wrong "
-        "action* = trusted but wrong. Latency: last chunk fed (the end of the endpointer's "
+        "action* = trusted but wrong; *confirmed first* = trusted, under the confirmation bar "
+        'and an action (the agent asks "Did you say …?" before it acts; right or wrong); '
+        "*wrong unconfirmed* = trusted, wrong and done without asking. "
+        "Latency: last chunk fed (the end of the endpointer's "
         "450 ms quiet tail) -> final hypothesis; the utterance is decoded whole then. "
         "Out-of-grammar: share of "
         f"{len(oog)} off-topic utterances not acted on. Synthetic speech is far easier than "

@@ -194,8 +194,9 @@ class ChatApp(ChatWorkers):
             prompt.remember(text)
             self.submit(text)
 
-    def submit(self, text: str) -> None:
-        """What happens when the person says `text` (typed or heard)."""
+    def submit(self, text: str, unsure: bool = False) -> None:
+        """What happens when the person says `text` (typed or heard; `unsure`: heard only
+        just clearly enough — the agent confirms an action first)."""
         try:
             command = parse_command(text)
         except CommandError as exc:
@@ -213,7 +214,7 @@ class ChatApp(ChatWorkers):
             self.say_note("The robot is still starting — one moment, please.")
         else:
             self.busy = True
-            self._turn(text)
+            self._turn(text, unsure)
 
     def _run_command(self, command: Command) -> None:
         sim = {Show: "/show", Arrange: "/arrange"}.get(type(command))
@@ -379,7 +380,7 @@ class ChatApp(ChatWorkers):
 
     def on_heard(self, message: Heard) -> None:
         if message.text:
-            self.submit(message.text)
+            self.submit(message.text, message.unsure)
         else:
             self.say_note("I didn't catch that — say it again, or type it.")
 

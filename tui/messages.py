@@ -70,8 +70,10 @@ class Notice(Message):
 
 
 class Heard(Message):
-    """Push-to-talk heard this ("" when it was not sure)."""
+    """Push-to-talk heard this ("" when it was not sure; `unsure`: only just clearly enough,
+    so an action in it is confirmed first)."""
 
-    def __init__(self, text: str) -> None:
+    def __init__(self, text: str, unsure: bool = False) -> None:
         super().__init__()
         self.text = text
+        self.unsure = unsure

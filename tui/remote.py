@@ -178,9 +178,12 @@ class RemoteChatService:
         self.close()
 
     # -- turns -------------------------------------------------------------------------------
-    def say(self, text: str, speaker: str | None = None) -> list[Reply]:
+    def say(self, text: str, speaker: str | None = None, unsure: bool = False) -> list[Reply]:
         """One utterance; the speaker is the login (`speaker` is ignored: the service takes
-        who speaks from the key, which the access control ties to the login)."""
+        who speaks from the key, which the access control ties to the login). `unsure` is
+        not sent: the remote API's text requests are typed words (its audio requests are
+        heard, and confirmed, by the server)."""
+        del unsure
         client = self._require()
         with self._lock:
             self._in_flight += 1

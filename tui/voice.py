@@ -32,13 +32,15 @@ class VoiceUnavailable(PgaError):
     """Push-to-talk cannot work here (no recogniser, no microphone)."""
 
 
-def _text_of(result: Any) -> str:
-    """A transcript object (`.text`, `.ok`) or a plain string -> the words ("" if unsure)."""
+def _heard_of(result: Any) -> tuple[str, bool]:
+    """A transcript object (`.text`, `.ok`, `.unsure`) or a plain string -> (the words, "" when
+    not trusted; whether they were heard only just clearly enough: `Transcript.unsure`)."""
     if isinstance(result, str):
-        return result.strip()
+        return result.strip(), False
     if getattr(result, "ok", True) is False:
-        return ""
-    return str(getattr(result, "text", "") or "").strip()
+        return "", False
+    words = str(getattr(result, "text", "") or "").strip()
+    return words, bool(words) and getattr(result, "unsure", False) is True
 
 
 def _accepts(fn: Callable[..., Any], name: str) -> bool:
@@ -89,6 +91,11 @@ class PushToTalk:
 
     def transcribe(self, audio: np.ndarray, objects: Sequence[Any] = ()) -> str:
         """The words in `audio` ("" when the recogniser was not sure)."""
+        return self.hear(audio, objects)[0]
+
+    def hear(self, audio: np.ndarray, objects: Sequence[Any] = ()) -> tuple[str, bool]:
+        """(the words in `audio`, "" when the recogniser was not sure; whether an action
+        in them should be confirmed first: `agent.voice.Transcript.unsure`)."""
         voice = self._voice
         fn = getattr(voice, "transcribe", None)
         if fn is not None:
@@ -97,7 +104,7 @@ class PushToTalk:
                 kwargs["sample_rate"] = SAMPLE_RATE
             if objects and _accepts(fn, "objects"):
                 kwargs["objects"] = list(objects)
-            return _text_of(fn(audio, **kwargs))
+            return _heard_of(fn(audio, **kwargs))
         with tempfile.TemporaryDirectory(prefix="pga-talk-") as tmp:
             path = Path(tmp) / "talk.wav"
             with wave.open(str(path), "wb") as w:
@@ -105,7 +112,7 @@ class PushToTalk:
                 w.setsampwidth(2)
                 w.setframerate(SAMPLE_RATE)
                 w.writeframes(audio.astype(np.int16).tobytes())
-            return _text_of(voice.transcribe_wav(str(path)))
+            return _heard_of(voice.transcribe_wav(str(path)))
 
 
 def speak(text: str) -> None:

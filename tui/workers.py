@@ -57,9 +57,9 @@ class ChatWorkers(App[int]):
         self.post_message(ModelsReady())
 
     @work(thread=True, group="turn", exit_on_error=False)
-    def _turn(self, text: str) -> None:
+    def _turn(self, text: str, unsure: bool = False) -> None:
         try:
-            replies = self.service.say(text)
+            replies = self.service.say(text, unsure=True) if unsure else self.service.say(text)
         except Exception as exc:
             if not isinstance(exc, EXPECTED_ERRORS):
                 log.exception("turn %r failed", text[:80])
@@ -126,7 +126,7 @@ class ChatWorkers(App[int]):
             audio = ptt.record(stop)
             agent = self.service.agent
             objects = agent.known_objects() if agent is not None else []
-            self.post_message(Heard(ptt.transcribe(audio, objects)))
+            self.post_message(Heard(*ptt.hear(audio, objects)))
         except VoiceUnavailable as exc:
             self.post_message(Notice(str(exc), "error"))
         except Exception as exc:

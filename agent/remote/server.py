@@ -48,7 +48,7 @@ class AgentLike(Protocol):
     bus: Any  # .subscribe(callback) -> unsubscribe
     memory: Any  # .list_users(), .list_objects(), .stats(); None until open
 
-    def say(self, text: str, speaker: str | None = None) -> list[Any]: ...
+    def say(self, text: str, speaker: str | None = None, unsure: bool = False) -> list[Any]: ...
 
     def stop(self) -> None: ...
 
@@ -276,7 +276,11 @@ class RemoteServer:
                     return
                 text = extra["heard"]
             assert text is not None
-            replies = list(self.agent.say(text, speaker=user))
+            if req.wav is not None and getattr(heard, "unsure", False) is True:
+                # heard, not clearly: an action is asked about first ("Did you say …?")
+                replies = list(self.agent.say(text, speaker=user, unsure=True))
+            else:
+                replies = list(self.agent.say(text, speaker=user))
             replies += self._keep_speaker(user)
         except BadRequest as exc:
             self._reply_error(item.query, str(exc), req.id)

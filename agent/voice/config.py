@@ -20,6 +20,12 @@ DENOISED_TRUST = TrustModel(
 class RecognizerConfig:
     # A hypothesis is trusted when the grammar accepts it and its confidence reaches this.
     min_confidence: float = 0.5
+    # A command that would move the arm or change the memory (fetch, teach, forget, rename,
+    # correct), heard with a confidence under this, is confirmed first ("Did you say …?",
+    # `DialogueManager.handle(unsure=True)`). On the held-out utterances (seeds 7 and 11)
+    # 0.7 asks about 12 % of the right ones clean (27 % noisy) and catches 47 % of the wrong
+    # ones clean (56 % noisy) and 8 of 10 off-topic ones acted on; 0.8 asks about 21 % / 54 %.
+    confirm_below: float = 0.7
     # Confidence is a logistic of the mean acoustic log score per speech frame of the
     # hypothesis force-aligned to the utterance (pocketsphinx scores are relative to the best
     # senone of each frame, so 0 is a perfect fit). Centres from `pga bench voice
@@ -90,6 +96,8 @@ class RecognizerConfig:
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_confidence <= 1.0:
             raise ValueError(f"min_confidence must be in [0, 1], not {self.min_confidence}")
+        if not 0.0 <= self.confirm_below <= 1.0:
+            raise ValueError(f"confirm_below must be in [0, 1], not {self.confirm_below}")
         if self.score_slope <= 0:
             raise ValueError("score_slope must be positive")
         if self.topn < 1 or self.denoised_topn < 1:

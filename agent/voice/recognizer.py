@@ -56,10 +56,16 @@ class Transcript:
     # denoised speech decoded again with stronger subtraction: whether it was heard the same
     # (None: not rechecked)
     rechecked: bool | None = None
+    confirm_below: float = RecognizerConfig.confirm_below
 
     @property
     def ok(self) -> bool:
         return self.in_grammar and bool(self.text) and self.confidence >= self.min_confidence
+
+    @property
+    def unsure(self) -> bool:
+        """Trusted, but not by much: an action heard so is confirmed before it is done."""
+        return self.ok and self.confidence < self.confirm_below
 
 
 class Utterance:
@@ -301,7 +307,8 @@ class Recognizer:
                 confidence = 1.0 / (1.0 + math.exp(-cfg.score_slope * (score - centre)))
             kept = None if features is None else tuple(float(f) for f in features)
             return Transcript(text, confidence, True, cfg.min_confidence, score=score,
-                              denoised=denoised, features=kept)  # fmt: skip
+                              denoised=denoised, features=kept,
+                              confirm_below=cfg.confirm_below)  # fmt: skip
         guess = self._general_lm(chunks) if cfg.fallback_lm else text
         return Transcript(guess, 0.0, False, cfg.min_confidence)
 

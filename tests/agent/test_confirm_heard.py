@@ -1,0 +1,122 @@
+"""A command heard only just clearly enough is confirmed before the arm moves or the memory
+changes ("Did you say …?"): the dialogue, the recogniser's flag, push-to-talk and remote audio."""
+
+from __future__ import annotations
+
+import time
+from types import SimpleNamespace
+
+import pytest
+
+from agent.dialogue import DialogueManager, State
+from agent.intents.types import KnownObject
+
+
+class FetchingAgent:
+    """Just enough agent for a fetch turn: `observe` records that the fetch began."""
+
+    def __init__(self) -> None:
+        self.turn = 0
+        self.text = None
+        self.bus = SimpleNamespace(publish=lambda _event: None)
+        self.memory = SimpleNamespace(
+            get_object=lambda _id: SimpleNamespace(id=1, name="wallet", owner=1),
+            get_user=lambda _id: SimpleNamespace(name="Alex"),
+        )
+        self.fetches = 0
+
+    def known_objects(self):
+        return [KnownObject(1, "Alex", "wallet")]
+
+    def owners(self):
+        return ["Alex"]
+
+    def reminiscence_size(self) -> int:
+        return 0
+
+    def stop(self) -> None:
+        pass
+
+    def clear_stop(self) -> None:
+        pass
+
+    stopping = False
+
+    def observe(self):
+        self.fetches += 1
+        raise RuntimeError("the test ends the fetch here")
+
+
+def test_an_unsure_fetch_is_asked_about_and_done_on_yes() -> None:
+    agent = FetchingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    replies = dm.handle("bring me my wallet", unsure=True)
+    assert [r.text for r in replies] == ["Did you say “bring me my wallet”?"]
+    assert replies[-1].asks and dm.state == State.CONFIRMING
+    assert agent.fetches == 0  # nothing done yet
+    dm.handle("yes")
+    assert agent.fetches == 1 and dm.pending is None
+
+
+def test_an_unsure_fetch_answered_no_is_not_done() -> None:
+    agent = FetchingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    dm.handle("bring me my wallet", unsure=True)
+    assert [r.text for r in dm.handle("no")] == ["OK — please say it again."]
+    assert agent.fetches == 0 and dm.pending is None and dm.state == State.IDLE
+
+
+def test_only_actions_are_confirmed_and_only_when_unsure() -> None:
+    agent = FetchingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    assert dm.handle("help", unsure=True)[0].text.startswith("Here is what")  # answered
+    assert dm.pending is None
+    dm.handle("bring me my wallet")  # typed, or heard clearly: done at once
+    assert agent.fetches == 1
+
+
+def test_the_recogniser_marks_a_trusted_but_narrow_transcript_unsure() -> None:
+    from agent.voice.config import RecognizerConfig
+    from agent.voice.recognizer import Transcript
+
+    bar = RecognizerConfig().confirm_below
+    assert Transcript("get my wallet", bar - 0.05, True).unsure
+    assert not Transcript("get my wallet", bar + 0.05, True).unsure
+    assert not Transcript("get my wallet", 0.1, True).unsure  # not trusted at all: not ok
+    with pytest.raises(ValueError, match="confirm_below"):
+        RecognizerConfig(confirm_below=1.5)
+
+
+def test_push_to_talk_passes_the_flag_on() -> None:
+    from tui.voice import _heard_of
+
+    assert _heard_of(SimpleNamespace(text=" get my keys ", ok=True, unsure=True)) == (
+        "get my keys",
+        True,
+    )
+    assert _heard_of(SimpleNamespace(text="get my keys", ok=True)) == ("get my keys", False)
+    assert _heard_of(SimpleNamespace(text="x", ok=False, unsure=True)) == ("", False)
+    assert _heard_of("get my keys") == ("get my keys", False)
+
+
+def test_remote_audio_heard_unsurely_is_confirmed_by_the_agent() -> None:
+    from agent.events import Reply
+    from agent.remote.server import RemoteServer
+
+    calls: list = []
+
+    class Agent:
+        def say(self, text, speaker=None, **kwargs):
+            calls.append((text, speaker, kwargs))
+            return [Reply("Did you say “get my keys”?", asks=True)]
+
+    answers: list = []
+    server = RemoteServer.__new__(RemoteServer)
+    server.agent = Agent()  # type: ignore[assignment]
+    server.transcribe = lambda wav: SimpleNamespace(text="get my keys", ok=True, unsure=True)
+    server._reply = lambda query, payload: answers.append(payload)  # type: ignore[method-assign]
+    request = SimpleNamespace(text=None, wav=b"RIFF", id="7")
+    item = SimpleNamespace(request=request, user="Sam", query=None, received=time.monotonic())
+    server._answer(item)  # type: ignore[arg-type]
+    assert calls == [("get my keys", "Sam", {"unsure": True})]
+    assert answers and "Did you say" in str(answers[0])
