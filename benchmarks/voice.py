@@ -12,7 +12,8 @@ intent kind, question, object and owner for it as for the text that was spoken. 
 that is not `ok` makes the agent ask again: a miss, but not a wrong action (counted apart).
 A trusted action (fetch, teach, forget, rename, correct) under `RecognizerConfig.confirm_below`
 is asked about first ("Did you say …?"): counted as right or wrong as above, and apart as
-*confirmed first*; *wrong unconfirmed* is what is wrong and done without asking.
+*confirmed first*; *wrong act unconfirmed* is what is wrong, heard as such an action and done
+without asking (the arm moved or the memory changed wrongly).
 Latency: from the last chunk fed (the end of the endpointer's tail) to the final hypothesis.
 Speech outside the grammar ("play some music") is decoded too: the share rejected is reported.
 """
@@ -317,7 +318,8 @@ def main(argv: Sequence[str]) -> int:
             got = intent_key(ok[0].text, objects, owners) if ok else None
             right = got == want
             # the agent asks "Did you say …?" first (agent.dialogue.CONFIRM_HEARD)
-            confirm = bool(ok) and ok[0].unsure and got is not None and got[0] in CONFIRM_HEARD
+            acts = got is not None and got[0] in CONFIRM_HEARD  # heard as an action
+            confirm = acts and ok[0].unsure
             rows.append(
                 {
                     "cond": cond,
@@ -329,6 +331,7 @@ def main(argv: Sequence[str]) -> int:
                     "ok": bool(ok),
                     "confidence": round(t.confidence, 3) if t else 0.0,
                     "right": right,
+                    "acts": acts,
                     "confirm": confirm,
                     "segments": len(heard),
                     "decode_ms": round(1000 * t.decode_s, 2) if t else None,
@@ -352,8 +355,8 @@ def main(argv: Sequence[str]) -> int:
         metrics[f"wrong_action_rate_{cond}"] = round(wrong / len(rs), 4)
         metrics[f"asked_again_rate_{cond}"] = round(sum(not r["ok"] for r in rs) / len(rs), 4)
         metrics[f"confirmed_first_rate_{cond}"] = round(sum(r["confirm"] for r in rs) / len(rs), 4)
-        unasked = sum(r["ok"] and not r["right"] and not r["confirm"] for r in rs)
-        metrics[f"wrong_unconfirmed_rate_{cond}"] = round(unasked / len(rs), 4)
+        unasked = sum(r["acts"] and not r["right"] and not r["confirm"] for r in rs)
+        metrics[f"wrong_act_unconfirmed_rate_{cond}"] = round(unasked / len(rs), 4)
     for kind in ("teach", "inspect", "fetch"):
         rs = [r for r in rows if r["kind"] == kind]
         metrics[f"accuracy_{kind}"] = round(sum(r["right"] for r in rs) / max(1, len(rs)), 4)
@@ -390,7 +393,8 @@ def main(argv: Sequence[str]) -> int:
         "the spoken text; *asked again* = transcript not trusted (the agent asks again); *wrong "
         "action* = trusted but wrong; *confirmed first* = trusted, under the confirmation bar "
         'and an action (the agent asks "Did you say …?" before it acts; right or wrong); '
-        "*wrong unconfirmed* = trusted, wrong and done without asking. "
+        "*wrong act unconfirmed* = trusted, wrong, heard as one of those actions and done "
+        "without asking (a wrongly heard question only gets a wrong answer). "
         "Latency: last chunk fed (the end of the endpointer's "
         "450 ms quiet tail) -> final hypothesis; the utterance is decoded whole then. "
         "Out-of-grammar: share of "
