@@ -63,7 +63,7 @@ def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> N
 def _say(args: argparse.Namespace) -> int:
     from agent.service import AgentService, ServiceConfig
 
-    text = args.text
+    text, unsure = args.text, False
     if args.audio:
         from agent.voice import transcribe_wav
         from memory import Memory
@@ -74,7 +74,7 @@ def _say(args: argparse.Namespace) -> int:
         if not transcript.ok:
             print("pga: I didn't catch that clearly — please say it again.")
             return 1
-        text = transcript.text
+        text, unsure = transcript.text, transcript.unsure
     if not text:
         print("pga: say what? Give the words, or --audio FILE.wav", file=sys.stderr)
         return 2
@@ -86,7 +86,9 @@ def _say(args: argparse.Namespace) -> int:
         reminiscence=0,
     )
     with AgentService(cfg) as svc:
-        for reply in svc.say(text):
+        # heard unsurely, an action is asked about ("Did you say …?"): this is one turn, so
+        # the person answers by typing it (`pga say "…"`)
+        for reply in svc.say(text, unsure=unsure):
             print(reply.text)
     return 0
 

@@ -120,3 +120,38 @@ def test_remote_audio_heard_unsurely_is_confirmed_by_the_agent() -> None:
     server._answer(item)  # type: ignore[arg-type]
     assert calls == [("get my keys", "Sam", {"unsure": True})]
     assert answers and "Did you say" in str(answers[0])
+
+
+def test_pga_say_audio_heard_unsurely_asks_and_stops(monkeypatch, tmp_path, capsys) -> None:
+    import argparse
+
+    import agent.service
+    import agent.voice
+    from agent.events import Reply
+    from agent.talk_cli import _say
+    from agent.voice.recognizer import Transcript
+
+    said: list = []
+
+    class Service:
+        def __init__(self, cfg) -> None:
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc) -> None:
+            pass
+
+        def say(self, text, speaker=None, unsure=False):
+            said.append((text, unsure))
+            return [Reply("Did you say “get my keys”?", asks=True)]
+
+    heard = Transcript("get my keys", 0.6, True)  # trusted, under confirm_below
+    monkeypatch.setattr(agent.voice, "transcribe_wav", lambda path, memory=None: heard)
+    monkeypatch.setattr(agent.service, "AgentService", Service)
+    args = argparse.Namespace(text=None, audio="x.wav", memory=str(tmp_path / "m"),
+                              household="demo", connect=None, user=None)  # fmt: skip
+    assert _say(args) == 0
+    assert said == [("get my keys", True)]
+    assert "Did you say" in capsys.readouterr().out
