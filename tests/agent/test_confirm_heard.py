@@ -9,38 +9,15 @@ from types import SimpleNamespace
 import pytest
 
 from agent.dialogue import DialogueManager, State
-from agent.intents.types import KnownObject
+from tests.agent.test_stop import LookingAgent
 
 
-class FetchingAgent:
+class FetchingAgent(LookingAgent):
     """Just enough agent for a fetch turn: `observe` records that the fetch began."""
 
     def __init__(self) -> None:
-        self.turn = 0
-        self.text = None
-        self.bus = SimpleNamespace(publish=lambda _event: None)
-        self.memory = SimpleNamespace(
-            get_object=lambda _id: SimpleNamespace(id=1, name="wallet", owner=1),
-            get_user=lambda _id: SimpleNamespace(name="Alex"),
-        )
+        super().__init__()
         self.fetches = 0
-
-    def known_objects(self):
-        return [KnownObject(1, "Alex", "wallet")]
-
-    def owners(self):
-        return ["Alex"]
-
-    def reminiscence_size(self) -> int:
-        return 0
-
-    def stop(self) -> None:
-        pass
-
-    def clear_stop(self) -> None:
-        pass
-
-    stopping = False
 
     def observe(self):
         self.fetches += 1
