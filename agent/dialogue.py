@@ -106,7 +106,10 @@ class DialogueManager:
             self.last_intent = intent
             if intent is None:
                 return self._say([failure])
-            if unsure and self.pending is None and str(intent.kind) in CONFIRM_HEARD:
+            # an open clarifying question may take this as its answer (it offered the choice);
+            # any other open question gives way to the new command's confirmation
+            clarifying = self.pending is not None and self.pending.choose is not None
+            if unsure and not clarifying and str(intent.kind) in CONFIRM_HEARD:
                 return self._say(self._confirm_heard(intent))
             try:
                 lines = self._dispatch(intent)

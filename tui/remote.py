@@ -180,15 +180,13 @@ class RemoteChatService:
     # -- turns -------------------------------------------------------------------------------
     def say(self, text: str, speaker: str | None = None, unsure: bool = False) -> list[Reply]:
         """One utterance; the speaker is the login (`speaker` is ignored: the service takes
-        who speaks from the key, which the access control ties to the login). `unsure` is
-        not sent: the remote API's text requests are typed words (its audio requests are
-        heard, and confirmed, by the server)."""
-        del unsure
+        who speaks from the key, which the access control ties to the login). `unsure`:
+        push-to-talk heard it only just clearly (sent along: the agent confirms an action)."""
         client = self._require()
         with self._lock:
             self._in_flight += 1
         try:
-            answer = client.say(text)
+            answer = client.say(text, unsure=True) if unsure else client.say(text)
         finally:
             with self._lock:
                 self._in_flight -= 1

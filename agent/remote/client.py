@@ -130,10 +130,16 @@ class RemoteClient:
         """Send a request body as is; the answer's JSON (RequestRefused on an error reply)."""
         return dict(self._get(self.keys.say_as(self.user), payload, timeout, "speak"))
 
-    def say(self, text: str, timeout: float = SAY_TIMEOUT, request_id: Any = None) -> Answer:
+    def say(
+        self, text: str, timeout: float = SAY_TIMEOUT, request_id: Any = None, unsure: bool = False
+    ) -> Answer:
+        """`unsure`: the text was heard by a recogniser here, only just clearly (an action in
+        it is confirmed first)."""
         body: dict[str, Any] = {"text": text}
         if request_id is not None:
             body["id"] = request_id
+        if unsure:
+            body["unsure"] = True
         return _answer(self.say_raw(json.dumps(body).encode(), timeout))
 
     def say_audio(self, wav: bytes, timeout: float = SAY_TIMEOUT) -> Answer:

@@ -44,7 +44,7 @@ class EchoAgent:
     def stop(self) -> None:
         self._stop.set()
 
-    def say(self, text: str, speaker: str | None = None) -> list[Reply]:
+    def say(self, text: str, speaker: str | None = None, unsure: bool = False) -> list[Reply]:
         if not self._lock.acquire(blocking=False):
             raise RuntimeError("EchoAgent.say is not re-entrant: serialise the calls")
         try:
@@ -52,7 +52,10 @@ class EchoAgent:
                 self.dialogue.speaker = speaker
             self.turn += 1
             self._stop.clear()
-            lines = self._handle(text.strip(), self.dialogue.speaker)
+            if unsure:  # as the real dialogue does for an action heard unsurely
+                lines = [f"Did you say “{text.strip()}”?"]
+            else:
+                lines = self._handle(text.strip(), self.dialogue.speaker)
             replies = [Reply(line, turn=self.turn) for line in lines]
             for r in replies:
                 self.bus.publish(r)

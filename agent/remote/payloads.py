@@ -18,7 +18,7 @@ from agent.remote.errors import BadRequest
 MAX_REQUEST_BYTES = 1024 * 1024  # a 16 kHz 16-bit mono WAV of ~20 s, base64-encoded
 MAX_TEXT_CHARS = 2000
 MAX_ID_CHARS = 64
-FIELDS = ("text", "wav_b64", "id")
+FIELDS = ("text", "wav_b64", "id", "unsure")
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,9 @@ class SayRequest:
     text: str | None = None
     wav: bytes | None = None
     id: str | int | None = None
+    # text heard by the sender's own recogniser, only just clearly: an action in it is
+    # confirmed first (`DialogueManager.handle(unsure=True)`)
+    unsure: bool = False
 
 
 def parse_say(payload: bytes | None, max_bytes: int = MAX_REQUEST_BYTES) -> SayRequest:
@@ -57,6 +60,11 @@ def parse_say(payload: bytes | None, max_bytes: int = MAX_REQUEST_BYTES) -> SayR
     text, wav = data.get("text"), data.get("wav_b64")
     if (text is None) == (wav is None):
         raise BadRequest('send exactly one of "text" and "wav_b64"')
+    unsure = data.get("unsure", False)
+    if not isinstance(unsure, bool):
+        raise BadRequest(f'"unsure" must be true or false, not {type(unsure).__name__}')
+    if unsure and text is None:
+        raise BadRequest('"unsure" goes with "text" (audio is heard, and judged, here)')
     if text is not None:
         if not isinstance(text, str):
             raise BadRequest(f'"text" must be a string, not {type(text).__name__}')
@@ -65,7 +73,7 @@ def parse_say(payload: bytes | None, max_bytes: int = MAX_REQUEST_BYTES) -> SayR
             raise BadRequest('"text" is empty: say something')
         if len(text) > MAX_TEXT_CHARS:
             raise BadRequest(f'"text" too long ({len(text)} characters; at most {MAX_TEXT_CHARS})')
-        return SayRequest(text=text, id=rid)
+        return SayRequest(text=text, id=rid, unsure=unsure)
     if not isinstance(wav, str):
         raise BadRequest(f'"wav_b64" must be a base64 string, not {type(wav).__name__}')
     try:

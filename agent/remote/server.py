@@ -276,7 +276,7 @@ class RemoteServer:
                     return
                 text = extra["heard"]
             assert text is not None
-            if req.wav is not None and getattr(heard, "unsure", False) is True:
+            if req.unsure or (req.wav is not None and getattr(heard, "unsure", False) is True):
                 # heard, not clearly: an action is asked about first ("Did you say …?")
                 replies = list(self.agent.say(text, speaker=user, unsure=True))
             else:

@@ -43,6 +43,29 @@ def test_an_unsure_fetch_answered_no_is_not_done() -> None:
     assert agent.fetches == 0 and dm.pending is None and dm.state == State.IDLE
 
 
+def test_an_open_yes_no_question_gives_way_and_yes_runs_the_new_command() -> None:
+    from agent.dialogue import Pending
+
+    agent = FetchingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    dm.pending = Pending(on_yes=lambda: ["the old question's yes"])  # e.g. "Forget your …?"
+    replies = dm.handle("bring me my wallet", unsure=True)
+    assert replies[-1].text == "Did you say “bring me my wallet”?"
+    dm.handle("yes")
+    assert agent.fetches == 1 and dm.pending is None  # the fetch, not the stale question
+
+
+def test_an_open_clarifying_question_may_take_an_unsure_command_as_its_answer() -> None:
+    from agent.dialogue import Pending
+
+    agent = FetchingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    answers: list = []
+    dm.pending = Pending(choose=lambda text: answers.append(text) or ["the blue one, then."])
+    replies = dm.handle("bring me my wallet", unsure=True)
+    assert answers == ["bring me my wallet"] and replies[-1].text == "the blue one, then."
+
+
 def test_only_actions_are_confirmed_and_only_when_unsure() -> None:
     agent = FetchingAgent()
     dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
@@ -83,16 +106,16 @@ def test_remote_audio_heard_unsurely_is_confirmed_by_the_agent() -> None:
     calls: list = []
 
     class Agent:
-        def say(self, text, speaker=None, **kwargs):
-            calls.append((text, speaker, kwargs))
-            return [Reply("Did you say “get my keys”?", asks=True)]
+        def say(self, text, speaker=None, unsure=False):
+            calls.append((text, speaker, {"unsure": True} if unsure else {}))
+            return [Reply("Did you say “get my keys”?" if unsure else "Fetching.", asks=unsure)]
 
     answers: list = []
     server = RemoteServer.__new__(RemoteServer)
     server.agent = Agent()  # type: ignore[assignment]
     server.transcribe = lambda wav: SimpleNamespace(text="get my keys", ok=True, unsure=True)
     server._reply = lambda query, payload: answers.append(payload)  # type: ignore[method-assign]
-    request = SimpleNamespace(text=None, wav=b"RIFF", id="7")
+    request = SimpleNamespace(text=None, wav=b"RIFF", id="7", unsure=False)
     item = SimpleNamespace(request=request, user="Sam", query=None, received=time.monotonic())
     server._answer(item)  # type: ignore[arg-type]
     assert calls == [("get my keys", "Sam", {"unsure": True})]

@@ -269,6 +269,8 @@ def test_the_speaker_comes_from_the_login_not_the_message(service) -> None:
         (b'{"wav_b64": "%%%"}', "not valid base64"),
         (b'{"text": "hi", "colour": "red"}', "unknown fields"),
         (b'{"text": "hi", "id": [1]}', "id must be"),
+        (b'{"text": "hi", "unsure": "yes"}', '"unsure" must be true or false'),
+        (b'{"wav_b64": "UklGRg==", "unsure": true}', '"unsure" goes with "text"'),
         (json.dumps({"text": "x" * 5000}).encode(), "too long"),
         (b'{"text": "' + b"x" * (2 * 1024 * 1024) + b'"}', "too large"),
     ],
@@ -279,6 +281,13 @@ def test_garbage_gets_an_error_reply_and_the_service_keeps_running(service, payl
             sam.say_raw(payload, timeout=10)
         assert sam.say("still there?").replies[0].text == "Sam said: still there?"
     assert service["proc"].poll() is None
+
+
+def test_text_heard_unsurely_by_the_client_reaches_the_agent_as_such(service) -> None:
+    # the echo agent asks back, as the real dialogue does for an action heard unsurely
+    with _client(service, "Sam") as sam:
+        assert sam.say("get my keys", unsure=True).replies[0].text == "Did you say “get my keys”?"
+        assert sam.say("get my keys").replies[0].text == "Sam said: get my keys"
 
 
 def test_audio_without_speech_recognition_or_not_a_wav_is_refused_clearly(service) -> None:
@@ -468,6 +477,8 @@ def test_parse_say_accepts_text_and_wav_and_echoes_the_id() -> None:
     assert req.wav == wav and req.text is None
     with pytest.raises(BadRequest):
         payloads.parse_say(b'{"text": true}')
+    assert payloads.parse_say(b'{"text": "get my keys", "unsure": true}').unsure
+    assert not payloads.parse_say(b'{"text": "get my keys"}').unsure
 
 
 # -- the real agent ------------------------------------------------------------------------------
