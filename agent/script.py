@@ -17,6 +17,8 @@
       - say: bring me my vitamins
         speaker: Sam            # who says it (default: the script's speaker)
         stop_after: 0.3         # say "stop" 0.3 s after the arm starts moving
+      - say: get my vitamins
+        unsure: true            # heard by voice, only just clearly ("Did you say …?")
       - restart: true           # restart the agent and the sim node; the memory stays
 
 `expect` keys: `reply` (regex searched in the joined replies, case-insensitive), `no_reply`
@@ -46,7 +48,9 @@ import yaml
 from skills.errors import PgaError
 
 CACHE = Path(tempfile.gettempdir()) / "pga-script-memories"
-TURN_KEYS = {"say", "show", "arrange", "restart", "expect", "speaker", "remove", "stop_after"}
+TURN_KEYS = {
+    "say", "show", "arrange", "restart", "expect", "speaker", "remove", "stop_after", "unsure"
+}  # fmt: skip
 EXPECT_KEYS = {"reply", "no_reply", "intent", "grounded", "held", "speaker"}
 TRAY_RADIUS = 0.09  # [m] an object this close to the handover tray was handed over
 
@@ -86,6 +90,8 @@ def load_script(path: str | Path) -> dict:
                 f"{path}: turn {i + 1}: `say` must be text — quote it (YAML reads "
                 f'{turn["say"]!r} as a {type(turn["say"]).__name__}, e.g. say: "no")'
             )
+        if "unsure" in turn and not isinstance(turn["unsure"], bool):
+            raise ScriptError(f"{path}: turn {i + 1}: `unsure` is true or false")
         if set(turn.get("expect") or {}) - EXPECT_KEYS:
             raise ScriptError(f"{path}: turn {i + 1}: expect keys are {sorted(EXPECT_KEYS)}")
     return data
@@ -223,7 +229,7 @@ def _turn(svc, i: int, turn: dict, seed: int) -> TurnResult:
         svc.dialogue.last_grounded = None
         stopper = _Stopper(svc, float(turn["stop_after"])) if "stop_after" in turn else None
         try:
-            replies = svc.say(text, turn.get("speaker"))
+            replies = svc.say(text, turn.get("speaker"), unsure=bool(turn.get("unsure")))
         finally:
             if stopper is not None:
                 stopper.close()

@@ -25,6 +25,13 @@ def test_an_unquoted_yes_or_no_is_refused(tmp_path: Path) -> None:
         load_script(script)
 
 
+def test_unsure_is_true_or_false(tmp_path: Path) -> None:
+    script = tmp_path / "bad.yaml"
+    script.write_text("turns:\n  - say: get my keys\n    unsure: maybe\n")
+    with pytest.raises(ScriptError, match="`unsure` is true or false"):
+        load_script(script)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("path", SCRIPTS, ids=[p.stem for p in SCRIPTS])
 def test_script(path: Path) -> None:
