@@ -48,6 +48,7 @@ class Pending:
     on_no: Callable[[], list[str]] | None = None
     choices: dict[str, Callable[[], list[str]]] | None = None  # clarifying: words -> action
     choose: Callable[[str], list[str] | None] | None = None  # clarifying by free answer
+    speaker: str | None = None  # who was asked: only they answer it (set by `handle`)
 
 
 @dataclass
@@ -110,11 +111,14 @@ class DialogueManager:
             # any other open question gives way to the new command's confirmation
             clarifying = self.pending is not None and self.pending.choose is not None
             if unsure and not clarifying and str(intent.kind) in CONFIRM_HEARD:
-                return self._say(self._confirm_heard(intent))
-            try:
-                lines = self._dispatch(intent)
-            except Exception as exc:  # noqa: BLE001 - a failed turn is said, never raised
-                lines = self._failed(intent, exc)
+                lines = self._confirm_heard(intent)
+            else:
+                try:
+                    lines = self._dispatch(intent)
+                except Exception as exc:  # noqa: BLE001 - a failed turn is said, never raised
+                    lines = self._failed(intent, exc)
+            if self.pending is not None and self.pending.speaker is None:
+                self.pending.speaker = self.speaker  # the question is this speaker's
             return self._say(lines)
         finally:
             self._lock.release()
@@ -205,6 +209,13 @@ class DialogueManager:
     # -- dispatch ----------------------------------------------------------------------------
     def _dispatch(self, intent) -> list[str]:
         kind = str(intent.kind)
+        asked = self.pending.speaker if self.pending is not None else None
+        if asked is not None and asked != self.speaker:
+            # another person's question ("Forget your wallet?"): theirs to answer
+            if kind in ("yes", "no"):
+                return [f"That was {asked}'s question — {asked}, yes or no?"]
+            if kind not in ("stop", "cancel"):
+                return self._handler(intent)  # a request of their own; the question stays
         if self.pending is not None and kind in ("yes", "no"):
             pending, self.pending = self.pending, None
             self.state = State.IDLE
@@ -225,7 +236,10 @@ class DialogueManager:
             self.pending = None
             self.state = State.IDLE
             return ["OK, never mind."]
-        handler = getattr(self, f"_on_{kind}", None)
+        return self._handler(intent)
+
+    def _handler(self, intent) -> list[str]:
+        handler = getattr(self, f"_on_{intent.kind}", None)
         if handler is None:
             return ["Sorry, I didn't get that. Say *help* to see what I understand."]
         return handler(intent)

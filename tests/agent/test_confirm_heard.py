@@ -155,3 +155,15 @@ def test_pga_say_audio_heard_unsurely_asks_and_stops(monkeypatch, tmp_path, caps
     assert _say(args) == 0
     assert said == [("get my keys", True)]
     assert "Did you say" in capsys.readouterr().out
+
+
+def test_an_open_question_is_answered_only_by_the_person_asked() -> None:
+    agent = FetchingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    dm.handle("bring me my wallet", "Alex", unsure=True)
+    assert dm.pending is not None and dm.pending.speaker == "Alex"
+    replies = dm.handle("yes", "Sam")
+    assert [r.text for r in replies] == ["That was Alex's question — Alex, yes or no?"]
+    assert agent.fetches == 0 and dm.pending is not None  # still Alex's to answer
+    dm.handle("yes", "Alex")
+    assert agent.fetches == 1 and dm.pending is None
