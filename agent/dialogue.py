@@ -107,9 +107,12 @@ class DialogueManager:
             self.last_intent = intent
             if intent is None:
                 return self._say([failure])
-            # an open clarifying question may take this as its answer (it offered the choice);
-            # any other open question gives way to the new command's confirmation
-            clarifying = self.pending is not None and self.pending.choose is not None
+            # an open clarifying question of this speaker's may take this as its answer (it
+            # offered the choice); any other open question gives way to the confirmation
+            p = self.pending
+            clarifying = (
+                p is not None and p.choose is not None and p.speaker in (None, self.speaker)
+            )
             if unsure and not clarifying and str(intent.kind) in CONFIRM_HEARD:
                 lines = self._confirm_heard(intent)
             else:

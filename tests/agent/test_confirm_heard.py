@@ -66,6 +66,17 @@ def test_an_open_clarifying_question_may_take_an_unsure_command_as_its_answer() 
     assert answers == ["bring me my wallet"] and replies[-1].text == "the blue one, then."
 
 
+def test_another_persons_clarifying_question_does_not_skip_the_confirmation() -> None:
+    from agent.dialogue import Pending
+
+    agent = FetchingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    dm.pending = Pending(choose=lambda text: ["Alex's answer"], speaker="Alex")
+    replies = dm.handle("bring me my wallet", "Sam", unsure=True)
+    assert replies[-1].text == "Did you say “bring me my wallet”?"
+    assert agent.fetches == 0
+
+
 def test_only_actions_are_confirmed_and_only_when_unsure() -> None:
     agent = FetchingAgent()
     dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
