@@ -186,7 +186,7 @@ class RemoteChatService:
         with self._lock:
             self._in_flight += 1
         try:
-            answer = client.say(text, unsure=True) if unsure else client.say(text)
+            answer = client.say(text, unsure=unsure)
         finally:
             with self._lock:
                 self._in_flight -= 1

@@ -59,7 +59,7 @@ class ChatWorkers(App[int]):
     @work(thread=True, group="turn", exit_on_error=False)
     def _turn(self, text: str, unsure: bool = False) -> None:
         try:
-            replies = self.service.say(text, unsure=True) if unsure else self.service.say(text)
+            replies = self.service.say(text, unsure=unsure)
         except Exception as exc:
             if not isinstance(exc, EXPECTED_ERRORS):
                 log.exception("turn %r failed", text[:80])

@@ -276,11 +276,9 @@ class RemoteServer:
                     return
                 text = extra["heard"]
             assert text is not None
-            if req.unsure or (req.wav is not None and getattr(heard, "unsure", False) is True):
-                # heard, not clearly: an action is asked about first ("Did you say …?")
-                replies = list(self.agent.say(text, speaker=user, unsure=True))
-            else:
-                replies = list(self.agent.say(text, speaker=user))
+            # heard, not clearly: an action is asked about first ("Did you say …?")
+            unsure = req.unsure or (req.wav is not None and getattr(heard, "unsure", False) is True)
+            replies = list(self.agent.say(text, speaker=user, unsure=unsure))
             replies += self._keep_speaker(user)
         except BadRequest as exc:
             self._reply_error(item.query, str(exc), req.id)

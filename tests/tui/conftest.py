@@ -160,7 +160,7 @@ class FakeService:
             self.bus.publish(Progress(task, k / steps, message, turn=self.turn))
             time.sleep(STEP_S)
 
-    def say(self, text: str, speaker: str | None = None) -> list[Reply]:
+    def say(self, text: str, speaker: str | None = None, unsure: bool = False) -> list[Reply]:
         self.turn += 1
         self.said.append(text)
         self.robot._check()
