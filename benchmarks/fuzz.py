@@ -315,8 +315,8 @@ class DialogueAgent:
         self.dialogue = DialogueManager(agent, "Alex")
         warm_up(self.dialogue)
 
-    def say(self, text: str, speaker: str | None = None):
-        return self.dialogue.handle(text, speaker)
+    def say(self, text: str, speaker: str | None = None, unsure: bool = False):
+        return self.dialogue.handle(text, speaker, unsure=unsure)
 
     def stop(self) -> None:
         self.dialogue.stop()
