@@ -51,6 +51,20 @@ class AgentConfig:
     extra: dict = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class LookalikeSpace:
+    """What `Agent.ground_object` holds a frame's proposals against (`agent.head`): the
+    known objects' ids and (K, H) unit means of their taught and view nodes, each object's
+    look on the tables (`OwnLook`), the instance head's weights, and whether the space has
+    the instance encoder's vectors."""
+
+    ids: list[int]
+    protos: np.ndarray
+    looks: dict
+    weights: np.ndarray | None
+    with_instance: bool
+
+
 def robot_there(robot, robot_lost: str | None) -> bool:
     """Whether the robot node is there: its client's liveliness, or without one the agent's
     own flag (`robot_lost`). A node whose token went less than RECONNECT_GRACE_S ago is given
@@ -305,45 +319,55 @@ class Agent:
 
     def ground_object(self, obs, object_id: int):
         """Ground the person's object: the grounder's answer, with proposals that look more
-        like another of the memory's objects pushed down (`agent.head.penalise_lookalikes`,
-        compared in `skills.encoders.instance.instance_space`)."""
+        like another of the memory's objects pushed down (`agent.head.penalise_lookalikes`)
+        and then held against the object's own look on the tables where it was found
+        (`agent.head.prefer_own_look`), compared in `skills.encoders.instance.instance_space`."""
         from agent.head import among_lookalikes, project
         from agent.learning import instance_vectors
         from skills.encoders.instance import instance_space
 
         model = self.grounder()
         g = model.ground(obs.features, self.text.embed_one(self.indicator(object_id)))
-        ids, protos, weights, with_instance = self._prototypes()
-        if object_id not in ids or len(ids) < 2 or len(obs.proposals) == 0:
+        space = self._lookalike_space()
+        look = space.looks.get(object_id)
+        known = object_id in space.ids and len(space.ids) >= 2
+        if len(obs.proposals) == 0 or (look is None and not known):
             return g
-        inst = instance_vectors(obs.frame.rgb, obs.boxes) if with_instance else None
-        head = project(np.asarray(obs.features.visual, dtype=np.float32), weights)
+        inst = instance_vectors(obs.frame.rgb, obs.boxes) if space.with_instance else None
+        head = project(np.asarray(obs.features.visual, dtype=np.float32), space.weights)
         z = instance_space(head, next(iter(inst.values())) if inst else None)
-        return among_lookalikes(g, z, ids, protos, object_id, model.threshold)
+        return among_lookalikes(g, z, space.ids, space.protos, object_id, model.threshold, look)
 
-    def _prototypes(self):
-        """(object ids, (K, H) unit means of their taught + view nodes in the look-alike
-        space, the head's weights, whether that space has the instance vectors); cached until
-        the memory's labels change."""
-        from agent.head import load_head, project, prototypes
+    def _lookalike_space(self) -> LookalikeSpace:
+        """What `ground_object` compares proposals with (`LookalikeSpace`), cached until the
+        memory's labels change."""
+        from agent.head import load_head, own_looks, project, prototypes
         from agent.learning import learning_table
         from skills.encoders.instance import instance_space
 
-        # only the few taught and view images: fast
-        table = learning_table(self.memory, self.encoder.encoder_id, kind=("taught", "view"))
-        mine = np.isin(table.sources, ("taught", "view")) & (table.labels >= 0)
-        key = (tuple(table.ids[mine].tolist()), tuple(table.labels[mine].tolist()))
+        encoder_id = self.encoder.encoder_id
+        quick = self.memory.node_table(encoder_id=encoder_id)  # no vectors: a quick query
+        labelled = quick.labels >= 0
+        key = (
+            tuple(quick.ids[labelled].tolist()),
+            tuple(quick.labels[labelled].tolist()),
+            tuple(quick.sources[labelled].tolist()),
+        )
         if self._proto_cache is not None and self._proto_cache[0] == key:
             return self._proto_cache[1]
-        weights = load_head(self.encoder.encoder_id)
-        rows = np.flatnonzero(mine)
+        table = learning_table(self.memory, encoder_id)  # with the instance vectors
+        weights = load_head(encoder_id)
+        rows = np.flatnonzero(table.labels >= 0)
         inst = table.aligned_embeddings()
-        emb = instance_space(
+        z = instance_space(
             project(np.asarray(table.embeddings(), dtype=np.float32)[rows], weights),
             None if inst is None else inst[rows],
         )
-        ids, protos = prototypes(emb, table.labels[rows])
-        value = (ids, protos, weights, inst is not None)
+        labels, sources = table.labels[rows], table.sources[rows]
+        mine = np.isin(sources, ("taught", "view"))
+        ids, protos = prototypes(z[mine], labels[mine])
+        looks = own_looks(z, labels, sources)
+        value = LookalikeSpace(ids, protos, looks, weights, inst is not None)
         self._proto_cache = (key, value)
         return value
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -73,16 +74,80 @@ def prototypes(z: np.ndarray, labels: np.ndarray) -> tuple[list[int], np.ndarray
     return ids, protos
 
 
+# How a frame's proposals are held against what the person's object itself looks like on
+# the table (`prefer_own_look`); chosen on the `demo` household (docs/learning.md, section 4).
+OWN_WEIGHT = 32.0  # log-probability per unit of similarity below the frame's most alike proposal
+UNLIKE_WEIGHT = 8.0  # log-probability per unit of similarity below the object's own floor
+OWN_FLOOR_QUANTILE = 0.05  # the floor: this quantile of its own nodes' similarity to their mean
+OWN_MIN_NODES = 5  # fewer table nodes than this: no floor (one crop says nothing of its spread)
+OWN_SOURCES = ("taught", "propagated", "corrected")  # table pictures; views are close-ups
+
+
+@dataclass(frozen=True)
+class OwnLook:
+    """What one object looks like on the table, in the look-alike space: the unit mean of its
+    taught, propagated and corrected nodes, and the floor that nearly all of them (1 -
+    OWN_FLOOR_QUANTILE) reach in similarity to that mean — None with too few nodes."""
+
+    mean: np.ndarray  # (H,)
+    floor: float | None
+    nodes: int
+
+
+def own_looks(z: np.ndarray, labels: np.ndarray, sources: np.ndarray) -> dict[int, OwnLook]:
+    """{object id: OwnLook} from the rows of `z` labelled an object from a table picture
+    (`OWN_SOURCES`)."""
+    labels = np.asarray(labels)
+    table = np.isin(np.asarray(sources, dtype=object), OWN_SOURCES) & (labels >= 0)
+    out = {}
+    for oid in sorted({int(v) for v in labels[table]}):
+        rows = np.asarray(z, dtype=np.float32)[table & (labels == oid)]
+        mean = rows.mean(axis=0)
+        mean = mean / max(float(np.linalg.norm(mean)), 1e-9)
+        floor = None
+        if len(rows) >= OWN_MIN_NODES:
+            floor = float(np.quantile(rows @ mean, OWN_FLOOR_QUANTILE))
+        out[oid] = OwnLook(mean.astype(np.float32), floor, len(rows))
+    return out
+
+
+def prefer_own_look(probs: np.ndarray, z: np.ndarray, look: OwnLook) -> np.ndarray:
+    """Grounding probabilities (N + 1,) re-weighted by how much each proposal looks like the
+    object asked for on the tables where it was found: every proposal loses OWN_WEIGHT × how
+    much less alike it is than the frame's most alike one (an untaught look-alike beside the
+    object), and UNLIKE_WEIGHT × how far it falls below the object's floor (nothing on the
+    table looks like it: "not here" gains). Like `penalise_lookalikes` it never boosts a
+    proposal. Where it helps: a look-alike the person never taught, which the other check
+    cannot know of; on GraspMine-Sim it raised absent-object rejection and the Homogeneous
+    split, and cost a little in cluttered tables (docs/benchmarks.md, graspmine)."""
+    if len(z) == 0:
+        return probs
+    s = np.asarray(z, dtype=np.float64) @ look.mean
+    logits = np.log(np.maximum(np.asarray(probs, dtype=np.float64), 1e-12))
+    logits[:-1] += OWN_WEIGHT * (s - s.max())
+    if look.floor is not None:
+        logits[:-1] += UNLIKE_WEIGHT * np.minimum(s - look.floor, 0.0)
+    e = np.exp(logits - logits.max())
+    return (e / e.sum()).astype(np.float32)
+
+
 def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarray, object_id: int,
-                     threshold: float):  # fmt: skip
+                     threshold: float, own: OwnLook | None = None):  # fmt: skip
     """A grounding of `object_id` with `penalise_lookalikes` applied (`z`: the frame's
-    proposals in the prototypes' space); unchanged where the memory knows fewer than two
-    objects, not this one, or the frame has no proposal."""
+    proposals in the prototypes' space; skipped where the memory knows fewer than two objects
+    or not this one), then `prefer_own_look` with `own`, the object's look (where known);
+    unchanged where the frame has no proposal."""
     from skills.ground import grounding_from_probs
 
-    if object_id not in ids or len(ids) < 2 or len(z) == 0:
+    if len(z) == 0:
         return grounding
-    probs = penalise_lookalikes(grounding.probs, z, protos, ids.index(object_id))
+    probs = grounding.probs
+    if object_id in ids and len(ids) >= 2:
+        probs = penalise_lookalikes(probs, z, protos, ids.index(object_id))
+    if own is not None:
+        probs = prefer_own_look(probs, z, own)
+    if probs is grounding.probs:
+        return grounding
     return grounding_from_probs(probs, threshold)
 
 

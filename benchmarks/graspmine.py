@@ -65,18 +65,21 @@ class Case:
 class WithLookalikes:
     """A row's grounder as the agent uses it for a person's object (`Agent.ground_object`): its
     answer with proposals that look more like another of the memory's objects pushed down
-    (`agent.head.among_lookalikes`), the objects' prototypes made from the row's own taught
-    and view nodes. Generic expressions get the grounder's answer as it is."""
+    (`agent.head.among_lookalikes`, the objects' prototypes made from the row's own taught
+    and view nodes) and then held against the object's own look on the tables (its taught and
+    propagated nodes, `agent.head.prefer_own_look`). Generic expressions get the grounder's
+    answer as it is."""
 
     def __init__(self, grounder, table, labels, sources, encoder_id: str) -> None:
-        from agent.head import load_head, prototypes
+        from agent.head import load_head, own_looks, prototypes
         from agent.learning import propagation_embeddings
 
         self.grounder = grounder
         self.weights = load_head(encoder_id)  # for the test frames' proposals
+        z = propagation_embeddings(table)  # the space the agent's check compares in
         mine = np.isin(sources, ("taught", "view")) & (labels >= 0)
-        z = propagation_embeddings(table)[mine]  # the space the agent's check compares in
-        self.ids, self.protos = prototypes(z, np.asarray(labels)[mine])
+        self.ids, self.protos = prototypes(z[mine], np.asarray(labels)[mine])
+        self.looks = own_looks(z, labels, sources)
 
     def ground(self, features, text_vec, object_id: int = -1, instance=None):
         from agent.head import among_lookalikes, project
@@ -86,7 +89,8 @@ class WithLookalikes:
         if object_id < 0 or len(features) == 0:
             return g
         z = instance_space(project(np.asarray(features.visual, np.float32), self.weights), instance)
-        return among_lookalikes(g, z, self.ids, self.protos, object_id, self.grounder.threshold)
+        return among_lookalikes(g, z, self.ids, self.protos, object_id, self.grounder.threshold,
+                                self.looks.get(object_id))  # fmt: skip
 
 
 def _texts(obj: dict) -> tuple[str, str]:

@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from agent.head import among_lookalikes, penalise_lookalikes, project, prototypes
+from agent.head import (
+    OWN_MIN_NODES,
+    OwnLook,
+    among_lookalikes,
+    own_looks,
+    penalise_lookalikes,
+    prefer_own_look,
+    project,
+    prototypes,
+)
 from skills.ground import NOT_HERE, grounding_from_probs
 
 
@@ -64,3 +73,53 @@ def test_among_lookalikes_grounds_the_person_s_object_not_its_lookalike() -> Non
         z[:1], ids, protos, 4, 0.05,
     )  # fmt: skip
     assert only_other.best == NOT_HERE
+
+
+def _spread(centre, n: int, scale: float, seed: int = 0) -> np.ndarray:
+    """n unit rows scattered around `centre`."""
+    noise = np.random.default_rng(seed).normal(scale=scale, size=(n, len(centre)))
+    z = np.asarray(centre, dtype=np.float32) + noise
+    return (z / np.linalg.norm(z, axis=1, keepdims=True)).astype(np.float32)
+
+
+def test_own_looks_come_from_table_pictures_and_need_enough_of_them_for_a_floor() -> None:
+    z = np.concatenate([_spread([1, 0, 0], 8, 0.05), _spread([0, 1, 0], 2, 0.05, 1),
+                        _spread([0, 0, 1], 4, 0.05, 2)])  # fmt: skip
+    labels = np.array([1] * 8 + [2] * 2 + [3] * 4)
+    sources = np.array(["taught"] + ["propagated"] * 7 + ["taught", "corrected"] + ["view"] * 4,
+                       dtype=object)  # fmt: skip
+    looks = own_looks(z, labels, sources)
+    assert sorted(looks) == [1, 2]  # object 3 has views only: close-ups, not the table
+    assert looks[1].nodes == 8 and looks[1].floor is not None
+    assert np.isclose(np.linalg.norm(looks[1].mean), 1.0, atol=1e-5)
+    # nearly all of its own nodes reach the floor
+    assert float(np.mean(z[:8] @ looks[1].mean >= looks[1].floor)) >= 0.875
+    assert looks[2].nodes == 2 < OWN_MIN_NODES and looks[2].floor is None
+
+
+def test_the_proposal_most_like_the_object_s_own_look_wins_over_an_untaught_lookalike() -> None:
+    look = OwnLook(_unit([1, 0, 0]), floor=0.8, nodes=20)
+    z = np.stack([_unit([1, 0.45, 0]), _unit([1, 0.1, 0])])  # 0: the look-alike, 1: the object
+    probs = np.array([0.6, 0.3, 0.1], dtype=np.float32)  # the grounder prefers the look-alike
+    out = prefer_own_look(probs, z, look)
+    assert out.argmax() == 1 and np.isclose(out.sum(), 1.0)
+    assert np.isclose(out[1] / out[2], probs[1] / probs[2], rtol=1e-4)  # nothing is boosted
+
+
+def test_nothing_that_looks_like_the_object_makes_not_here_win() -> None:
+    look = OwnLook(_unit([1, 0, 0]), floor=0.9, nodes=20)
+    z = np.stack([_unit([0.5, 1, 0])])  # cosine 0.45: far below anything the object looked like
+    probs = np.array([0.7, 0.3], dtype=np.float32)
+    assert prefer_own_look(probs, z, look).argmax() == 1  # "not here"
+    # without a floor (too few nodes) only the frame's own comparison is left: one proposal
+    # is the most alike of one, and nothing changes
+    assert np.allclose(prefer_own_look(probs, z, OwnLook(look.mean, None, 2)), probs)
+
+
+def test_among_lookalikes_uses_the_own_look_even_with_a_single_known_object() -> None:
+    z = np.stack([_unit([1, 0.45, 0]), _unit([1, 0.1, 0])])
+    ids, protos = prototypes(_unit([1, 0, 0])[None], np.array([4]))
+    g = grounding_from_probs(np.array([0.6, 0.3, 0.1], dtype=np.float32), 0.05)
+    assert among_lookalikes(g, z, ids, protos, 4, 0.05) is g  # no other object to tell apart
+    look = OwnLook(_unit([1, 0, 0]), floor=0.8, nodes=20)
+    assert among_lookalikes(g, z, ids, protos, 4, 0.05, look).best == 1
