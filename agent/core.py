@@ -320,8 +320,8 @@ class Agent:
     def ground_object(self, obs, object_id: int):
         """Ground the person's object: the grounder's answer, with proposals that look more
         like another of the memory's objects pushed down (`agent.head.penalise_lookalikes`)
-        and then held against the object's own look on the tables where it was found
-        (`agent.head.prefer_own_look`), compared in `skills.encoders.instance.instance_space`."""
+        and those far from the object's own look on the tables where it was found
+        (`agent.head.unlike_own_look`), compared in `skills.encoders.instance.instance_space`."""
         from agent.head import among_lookalikes, project
         from agent.learning import instance_vectors
         from skills.encoders.instance import instance_space

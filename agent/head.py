@@ -74,9 +74,8 @@ def prototypes(z: np.ndarray, labels: np.ndarray) -> tuple[list[int], np.ndarray
     return ids, protos
 
 
-# How a frame's proposals are held against what the person's object itself looks like on
-# the table (`prefer_own_look`); chosen on the `demo` household (docs/learning.md, section 4).
-OWN_WEIGHT = 32.0  # log-probability per unit of similarity below the frame's most alike proposal
+# How far a proposal may fall below what the person's object itself looked like on the tables
+# where it was found (`unlike_own_look`); chosen on the `demo` household (docs/learning.md, §4).
 UNLIKE_WEIGHT = 8.0  # log-probability per unit of similarity below the object's own floor
 OWN_FLOOR_QUANTILE = 0.05  # the floor: this quantile of its own nodes' similarity to their mean
 OWN_MIN_NODES = 5  # fewer table nodes than this: no floor (one crop says nothing of its spread)
@@ -111,22 +110,18 @@ def own_looks(z: np.ndarray, labels: np.ndarray, sources: np.ndarray) -> dict[in
     return out
 
 
-def prefer_own_look(probs: np.ndarray, z: np.ndarray, look: OwnLook) -> np.ndarray:
-    """Grounding probabilities (N + 1,) re-weighted by how much each proposal looks like the
-    object asked for on the tables where it was found: every proposal loses OWN_WEIGHT × how
-    much less alike it is than the frame's most alike one (an untaught look-alike beside the
-    object), and UNLIKE_WEIGHT × how far it falls below the object's floor (nothing on the
-    table looks like it: "not here" gains). Like `penalise_lookalikes` it never boosts a
-    proposal. Where it helps: a look-alike the person never taught, which the other check
-    cannot know of; on GraspMine-Sim it raised absent-object rejection and the Homogeneous
-    split, and cost a little in cluttered tables (docs/benchmarks.md, graspmine)."""
-    if len(z) == 0:
+def unlike_own_look(probs: np.ndarray, z: np.ndarray, look: OwnLook) -> np.ndarray:
+    """Grounding probabilities (N + 1,) with every proposal that looks less like the object
+    than nearly all of its own table appearances did (below `look.floor`) losing
+    UNLIKE_WEIGHT × the shortfall in log-probability, so that "not here" gains where nothing
+    on the table looks like the person's object; unchanged without a floor. It never boosts
+    a proposal. On GraspMine-Sim it raised absent-object rejection by about ten points and
+    cost a few right answers on cluttered tables (docs/benchmarks.md, graspmine)."""
+    if len(z) == 0 or look.floor is None:
         return probs
     s = np.asarray(z, dtype=np.float64) @ look.mean
     logits = np.log(np.maximum(np.asarray(probs, dtype=np.float64), 1e-12))
-    logits[:-1] += OWN_WEIGHT * (s - s.max())
-    if look.floor is not None:
-        logits[:-1] += UNLIKE_WEIGHT * np.minimum(s - look.floor, 0.0)
+    logits[:-1] += UNLIKE_WEIGHT * np.minimum(s - look.floor, 0.0)
     e = np.exp(logits - logits.max())
     return (e / e.sum()).astype(np.float32)
 
@@ -135,7 +130,7 @@ def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarra
                      threshold: float, own: OwnLook | None = None):  # fmt: skip
     """A grounding of `object_id` with `penalise_lookalikes` applied (`z`: the frame's
     proposals in the prototypes' space; skipped where the memory knows fewer than two objects
-    or not this one), then `prefer_own_look` with `own`, the object's look (where known);
+    or not this one), then `unlike_own_look` with `own`, the object's look (where known);
     unchanged where the frame has no proposal."""
     from skills.ground import grounding_from_probs
 
@@ -145,7 +140,7 @@ def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarra
     if object_id in ids and len(ids) >= 2:
         probs = penalise_lookalikes(probs, z, protos, ids.index(object_id))
     if own is not None:
-        probs = prefer_own_look(probs, z, own)
+        probs = unlike_own_look(probs, z, own)
     if probs is grounding.probs:
         return grounding
     return grounding_from_probs(probs, threshold)

@@ -10,9 +10,9 @@ from agent.head import (
     among_lookalikes,
     own_looks,
     penalise_lookalikes,
-    prefer_own_look,
     project,
     prototypes,
+    unlike_own_look,
 )
 from skills.ground import NOT_HERE, grounding_from_probs
 
@@ -97,29 +97,30 @@ def test_own_looks_come_from_table_pictures_and_need_enough_of_them_for_a_floor(
     assert looks[2].nodes == 2 < OWN_MIN_NODES and looks[2].floor is None
 
 
-def test_the_proposal_most_like_the_object_s_own_look_wins_over_an_untaught_lookalike() -> None:
-    look = OwnLook(_unit([1, 0, 0]), floor=0.8, nodes=20)
-    z = np.stack([_unit([1, 0.45, 0]), _unit([1, 0.1, 0])])  # 0: the look-alike, 1: the object
-    probs = np.array([0.6, 0.3, 0.1], dtype=np.float32)  # the grounder prefers the look-alike
-    out = prefer_own_look(probs, z, look)
-    assert out.argmax() == 1 and np.isclose(out.sum(), 1.0)
-    assert np.isclose(out[1] / out[2], probs[1] / probs[2], rtol=1e-4)  # nothing is boosted
-
-
-def test_nothing_that_looks_like_the_object_makes_not_here_win() -> None:
+def test_a_proposal_far_below_the_object_s_own_look_gives_way_to_not_here() -> None:
     look = OwnLook(_unit([1, 0, 0]), floor=0.9, nodes=20)
     z = np.stack([_unit([0.5, 1, 0])])  # cosine 0.45: far below anything the object looked like
     probs = np.array([0.7, 0.3], dtype=np.float32)
-    assert prefer_own_look(probs, z, look).argmax() == 1  # "not here"
-    # without a floor (too few nodes) only the frame's own comparison is left: one proposal
-    # is the most alike of one, and nothing changes
-    assert np.allclose(prefer_own_look(probs, z, OwnLook(look.mean, None, 2)), probs)
+    assert unlike_own_look(probs, z, look).argmax() == 1  # "not here"
+    # without a floor (too few nodes) nothing changes
+    assert unlike_own_look(probs, z, OwnLook(look.mean, None, 2)) is probs
+
+
+def test_proposals_as_alike_as_the_object_s_own_appearances_keep_their_odds() -> None:
+    look = OwnLook(_unit([1, 0, 0]), floor=0.8, nodes=20)
+    z = np.stack([_unit([1, 0.45, 0]), _unit([1, 0.1, 0]), _unit([0.2, 1, 0])])  # cos .91 .99 .2
+    probs = np.array([0.5, 0.2, 0.2, 0.1], dtype=np.float32)
+    out = unlike_own_look(probs, z, look)
+    assert np.isclose(out.sum(), 1.0)
+    assert np.isclose(out[0] / out[1], probs[0] / probs[1], rtol=1e-4)  # both above the floor
+    assert np.isclose(out[0] / out[3], probs[0] / probs[3], rtol=1e-4)  # nothing is boosted
+    assert out[2] < probs[2] * 0.01  # the one far below it is all but ruled out
 
 
 def test_among_lookalikes_uses_the_own_look_even_with_a_single_known_object() -> None:
-    z = np.stack([_unit([1, 0.45, 0]), _unit([1, 0.1, 0])])
+    z = np.stack([_unit([0.2, 1, 0])])  # only something unlike the object is on the table
     ids, protos = prototypes(_unit([1, 0, 0])[None], np.array([4]))
-    g = grounding_from_probs(np.array([0.6, 0.3, 0.1], dtype=np.float32), 0.05)
+    g = grounding_from_probs(np.array([0.7, 0.3], dtype=np.float32), 0.05)
     assert among_lookalikes(g, z, ids, protos, 4, 0.05) is g  # no other object to tell apart
     look = OwnLook(_unit([1, 0, 0]), floor=0.8, nodes=20)
-    assert among_lookalikes(g, z, ids, protos, 4, 0.05, look).best == 1
+    assert among_lookalikes(g, z, ids, protos, 4, 0.05, look).best == NOT_HERE
