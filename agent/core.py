@@ -108,6 +108,13 @@ class Agent:
         watch = getattr(robot, "on_liveliness", None)
         if watch is not None:
             watch(self._on_robot_liveliness)
+        self.bus.subscribe(self._on_event)
+
+    def _on_event(self, event) -> None:
+        if isinstance(event, MemoryChanged):
+            # labels, objects or models changed: the look-alike space is rebuilt when next
+            # needed (the key check alone can miss a forgotten object's ids reused by a teach)
+            self._proto_cache = None
 
     # -- resources ---------------------------------------------------------------------------
     @property
@@ -330,6 +337,8 @@ class Agent:
         g = model.ground(obs.features, self.text.embed_one(self.indicator(object_id)))
         space = self._lookalike_space()
         look = space.looks.get(object_id)
+        if look is not None and look.floor is None:
+            look = None  # too few table crops to know its spread: nothing to compare with
         known = object_id in space.ids and len(space.ids) >= 2
         if len(obs.proposals) == 0 or (look is None and not known):
             return g
@@ -493,6 +502,7 @@ class Agent:
             likely=stats.likely,
         )
         self.bus.publish(MemoryChanged("model", turn=self.turn))
+        self._lookalike_space()  # built now rather than on the next fetch's way to the arm
         return stats.propagated
 
     def reminiscence_size(self) -> int:

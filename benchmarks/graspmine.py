@@ -66,9 +66,9 @@ class WithLookalikes:
     """A row's grounder as the agent uses it for a person's object (`Agent.ground_object`): its
     answer with proposals that look more like another of the memory's objects pushed down
     (`agent.head.among_lookalikes`, the objects' prototypes made from the row's own taught
-    and view nodes) and those far from the object's own look on the tables pushed down too (its
-    taught and propagated nodes, `agent.head.unlike_own_look`). Generic expressions get the
-    grounder's answer as it is."""
+    and view nodes), and those far below the object's own look on the tables pushed down too
+    (its taught and propagated nodes; the agent's corrected ones count as well,
+    `agent.head.unlike_own_look`). Generic expressions get the grounder's answer as it is."""
 
     def __init__(self, grounder, table, labels, sources, encoder_id: str) -> None:
         from agent.head import load_head, own_looks, prototypes

@@ -91,6 +91,8 @@ def test_own_looks_come_from_table_pictures_and_need_enough_of_them_for_a_floor(
     looks = own_looks(z, labels, sources)
     assert sorted(looks) == [1, 2]  # object 3 has views only: close-ups, not the table
     assert looks[1].nodes == 8 and looks[1].floor is not None
+    assert np.isclose(looks[1].floor, np.quantile(z[:8] @ looks[1].mean, 0.05), atol=1e-6)
+    assert looks[1].floor > float((z[:8] @ looks[1].mean).min())
     assert np.isclose(np.linalg.norm(looks[1].mean), 1.0, atol=1e-5)
     # nearly all of its own nodes reach the floor
     assert float(np.mean(z[:8] @ looks[1].mean >= looks[1].floor)) >= 0.875
@@ -124,3 +126,16 @@ def test_among_lookalikes_uses_the_own_look_even_with_a_single_known_object() ->
     assert among_lookalikes(g, z, ids, protos, 4, 0.05) is g  # no other object to tell apart
     look = OwnLook(_unit([1, 0, 0]), floor=0.8, nodes=20)
     assert among_lookalikes(g, z, ids, protos, 4, 0.05, look).best == NOT_HERE
+
+
+def test_a_memory_change_makes_the_agent_rebuild_its_lookalike_space() -> None:
+    from agent.core import Agent
+    from agent.events import MemoryChanged, Reply
+
+    agent = Agent(robot=object(), memory=None)
+    agent._proto_cache = (("key",), "space")
+    agent.bus.publish(Reply("hello"))
+    assert agent._proto_cache is not None  # other events leave it
+    # a forgotten object's ids may come back with the next teach: the key alone can't tell
+    agent.bus.publish(MemoryChanged("forgot", 3, name="wallet"))
+    assert agent._proto_cache is None
