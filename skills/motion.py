@@ -293,7 +293,9 @@ def plan_cartesian(
     )  # fmt: skip
     times, s, sd = _sample_ruckig(timing, dt)
     s = np.clip(s[:, 0], 0.0, 1.0)
-    positions = path(s)
+    # The knots are within the limits, but a cubic through knots that sit at a limit can
+    # overshoot it by microradians between them, and the robot refuses such a trajectory.
+    positions = np.clip(path(s), lim.lower, lim.upper)
     velocities = path(s, 1) * sd[:, :1]
     positions[0], positions[-1] = knots[0], knots[-1]
     return JointTrajectory(times, positions, velocities)

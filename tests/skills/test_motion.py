@@ -331,3 +331,20 @@ def test_motion_skills_do_not_import_world() -> None:
     code = "import sys, skills.motion; print('world' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_straight_line_near_a_joint_limit_stays_within_it(kin: ArmKinematics) -> None:
+    # From `pga bench agent` (demo, fetch 19): putting a mug down on the tray with the wrist
+    # 2 mrad from joint 6's limit; the IK knots stay inside, but the spline through them
+    # overshot by 5 µrad and the sim node refused the whole trajectory.
+    q0 = np.array([0.6744329295376867, -0.6873773491159673, 0.8824593234646498,
+                   1.5691180387944532, 1.5786146536578936, 2.588296914818732])  # fmt: skip
+    target = np.array([0.30002376798306907, 0.3000655538630243, 0.0773773845405337])
+    rot = np.array([
+        [-0.3363705698424959, -0.9417198646364884, -0.004305379526516898],
+        [-0.9417057190003755, 0.3363911173666876, -0.005599549872699432],
+        [0.006721498777756456, 0.0021708767410467053, -0.999975054063027],
+    ])  # fmt: skip
+    traj = plan_cartesian(kin, q0, target, rot)
+    assert np.all(traj.positions >= kin.limits.lower) and np.all(traj.positions <= kin.limits.upper)
+    _assert_within_limits(traj, kin)
