@@ -367,6 +367,10 @@ class Agent:
         table = learning_table(self.memory, encoder_id)  # with the instance vectors
         weights = load_head(encoder_id)
         rows = np.flatnonzero(table.labels >= 0)
+        if len(rows) == 0:  # nothing taught yet (or all forgotten): nothing to compare with
+            value = LookalikeSpace([], np.zeros((0, 0), np.float32), {}, weights, False)
+            self._proto_cache = (key, value)
+            return value
         inst = table.aligned_embeddings()
         z = instance_space(
             project(np.asarray(table.embeddings(), dtype=np.float32)[rows], weights),
@@ -502,7 +506,10 @@ class Agent:
             likely=stats.likely,
         )
         self.bus.publish(MemoryChanged("model", turn=self.turn))
-        self._lookalike_space()  # built now rather than on the next fetch's way to the arm
+        try:  # built now rather than on the next fetch's way to the arm
+            self._lookalike_space()
+        except Exception:  # the teach itself is done; the next grounding tries again
+            log.warning("could not prepare the look-alike check", exc_info=True)
         return stats.propagated
 
     def reminiscence_size(self) -> int:

@@ -139,3 +139,12 @@ def test_a_memory_change_makes_the_agent_rebuild_its_lookalike_space() -> None:
     # a forgotten object's ids may come back with the next teach: the key alone can't tell
     agent.bus.publish(MemoryChanged("forgot", 3, name="wallet"))
     assert agent._proto_cache is None
+
+
+def test_the_lookalike_space_of_a_memory_with_nothing_taught_is_empty(tmp_path) -> None:
+    from agent.core import Agent
+    from memory import Memory
+
+    with Memory.open(tmp_path / "memory") as mem:
+        space = Agent(robot=object(), memory=mem)._lookalike_space()
+    assert space.ids == [] and space.looks == {} and len(space.protos) == 0
