@@ -356,20 +356,43 @@ class DialogueManager:
         if question == "what_do_you_know":
             return [self._knowledge(obj, whose)]
         obs = self.agent.observe()
-        best, runner, _g = self._ground(obs, object_id)
+        best, runner, g = self._ground(obs, object_id)
         if best is None:
-            self.agent.show_image(obs, [], f"no {obj.name} here")
-            return [f"I can't see {whose} {obj.name} on the table."]
-        self.agent.show_image(obs, [(best, f"{whose} {obj.name}")], f"{whose} {obj.name}")
+            return self._not_seen(
+                obs, g, whose, obj.name,
+                lambda i: self._say_where(obs, object_id, i, -1, whose, obj.name, question),
+            )  # fmt: skip
+        return self._say_where(obs, object_id, best, runner, whose, obj.name, question)
+
+    def _say_where(self, obs, object_id, best, runner, whose, name, question) -> list[str]:
+        self.agent.show_image(obs, [(best, f"{whose} {name}")], f"{whose} {name}")
         self.last = LastAnswer(
             obs, object_id, best, runner if runner is not None else -1, "inspect"
         )
-        self.last_grounded = obj.name
+        self.last_grounded = name
         c = obs.proposals[best].centroid
         where = place_words(c[0], c[1])
         if question == "see":
-            return [f"Yes — {whose} {obj.name} is {where} (boxed in the picture)."]
-        return [f"{whose.capitalize()} {obj.name} is {where} of the table — I've boxed it."]
+            return [f"Yes — {whose} {name} is {where} (boxed in the picture)."]
+        return [f"{whose.capitalize()} {name} is {where} of the table — I've boxed it."]
+
+    def _not_seen(self, obs, g, whose, name, then) -> list[str]:
+        """Say "I can't see it" — or, where only the check of what the object looks like
+        ruled out the grounder's answer (`Grounding.doubted`), ask with that one boxed: yes
+        goes on with it (`then(index)`), no is "I can't see it"."""
+        cannot = f"I can't see {whose} {name} on the table."
+        i = getattr(g, "doubted", -1)
+        if i is None or i < 0 or g.probs[i] <= 0:
+            self.agent.show_image(obs, [], f"no {name} here")
+            return [cannot]
+        self.agent.show_image(obs, [(i, "this one?")], f"is this {whose} {name}?")
+        c = obs.proposals[i].centroid
+        self.state = State.CONFIRMING
+        self.pending = Pending(on_yes=lambda: then(i), on_no=lambda: [f"OK — {cannot}"])
+        return [
+            f"I'm not sure I can see {whose} {name}: the one {place_words(c[0], c[1])} "
+            "looks a little different. Is it this one?"
+        ]
 
     def _knowledge(self, obj, whose: str) -> str:
         stats = {s.object_id: s for s in self.agent.memory.stats().per_object}.get(obj.id)
@@ -432,8 +455,10 @@ class DialogueManager:
         obs = self.agent.observe()
         best, runner, g = self._ground(obs, object_id)
         if best is None:
-            self.agent.show_image(obs, [], f"no {obj.name} here")
-            return [f"I can't see {whose} {obj.name} on the table."]
+            return self._not_seen(
+                obs, g, whose, obj.name,
+                lambda i: self._do_fetch(obs, object_id, i, -1, whose, obj.name),
+            )  # fmt: skip
         if self._ambiguous(g):
             return self._clarify(obs, object_id, best, runner, whose, obj.name)
         return self._do_fetch(obs, object_id, best, runner, whose, obj.name)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -131,19 +131,26 @@ def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarra
     """A grounding of `object_id` with `penalise_lookalikes` applied (`z`: the frame's
     proposals in the prototypes' space; skipped where the memory knows fewer than two objects
     or not this one), then `unlike_own_look` with `own`, the object's look (where known);
-    unchanged where the frame has no proposal."""
-    from skills.ground import grounding_from_probs
+    unchanged where the frame has no proposal. Where only the own-look check turned the answer
+    into "not here", `Grounding.doubted` is the proposal it ruled out (the agent asks)."""
+    from skills.ground import NOT_HERE, grounding_from_probs
 
     if len(z) == 0:
         return grounding
     probs = grounding.probs
     if object_id in ids and len(ids) >= 2:
         probs = penalise_lookalikes(probs, z, protos, ids.index(object_id))
+    before = probs
     if own is not None:
         probs = unlike_own_look(probs, z, own)
     if probs is grounding.probs:
         return grounding
-    return grounding_from_probs(probs, threshold)
+    out = grounding_from_probs(probs, threshold)
+    if out.best == NOT_HERE and probs is not before:
+        first = grounding_from_probs(before, threshold)
+        if first.best != NOT_HERE:  # only the own-look check says "not here": worth asking
+            out = replace(out, doubted=first.best)
+    return out
 
 
 def load_head(encoder_id: str, path: Path = HEAD_PATH) -> np.ndarray | None:

@@ -1,0 +1,77 @@
+"""Where only the own-look check ruled out the grounder's answer (`Grounding.doubted`), the
+agent asks "is it this one?" instead of saying it can't see the object."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from agent.core import AgentConfig
+from agent.dialogue import DialogueManager, State
+from agent.head import OwnLook, among_lookalikes
+from skills.ground import NOT_HERE, grounding_from_probs
+from tests.agent.test_stop import LookingAgent
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float32)
+    return v / np.linalg.norm(v)
+
+
+def test_among_lookalikes_names_the_proposal_only_the_own_look_ruled_out() -> None:
+    look = OwnLook(_unit([1, 0, 0]), floor=0.9, nodes=20)
+    z = np.stack([_unit([0.5, 1, 0])])  # far below the object's floor
+    confident = grounding_from_probs(np.array([0.7, 0.3], dtype=np.float32), 0.05)
+    g = among_lookalikes(confident, z, [4], _unit([1, 0, 0])[None], 4, 0.05, look)
+    assert g.best == NOT_HERE and g.doubted == 0
+    # "not here" already won before the check: nothing to ask about
+    absent = grounding_from_probs(np.array([0.2, 0.8], dtype=np.float32), 0.05)
+    g = among_lookalikes(absent, z, [4], _unit([1, 0, 0])[None], 4, 0.05, look)
+    assert g.best == NOT_HERE and g.doubted == NOT_HERE
+
+
+class DoubtingAgent(LookingAgent):
+    """One proposal on the right; the grounding is "not here", doubted or not."""
+
+    def __init__(self, doubted: int) -> None:
+        super().__init__()
+        self.config = AgentConfig()
+        self.shown: list = []
+        probs = np.array([0.2, 0.8], dtype=np.float32)
+        self.grounding = grounding_from_probs(probs, 0.5)
+        self.grounding = SimpleNamespace(**{**self.grounding.__dict__, "doubted": doubted})
+
+    def observe(self):
+        return SimpleNamespace(proposals=[SimpleNamespace(centroid=(0.3, -0.2, 0.05))])
+
+    def ground_object(self, obs, object_id):
+        return self.grounding
+
+    def show_image(self, obs, boxes, caption="") -> None:
+        self.shown.append((boxes, caption))
+
+
+def test_a_doubted_answer_is_asked_about_and_yes_tells_where_it_is() -> None:
+    agent = DoubtingAgent(doubted=0)
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    replies = dm.handle("where is my wallet?")
+    assert "not sure I can see your wallet" in replies[-1].text and replies[-1].asks
+    assert dm.state == State.CONFIRMING and agent.shown[-1][0] == [(0, "this one?")]
+    replies = dm.handle("yes")
+    assert replies[-1].text == "Your wallet is on the right of the table — I've boxed it."
+    assert dm.pending is None
+
+
+def test_a_doubted_answer_denied_is_not_seen() -> None:
+    dm = DialogueManager(DoubtingAgent(doubted=0), speaker="Alex")  # type: ignore[arg-type]
+    dm.handle("where is my wallet?")
+    assert dm.handle("no")[-1].text == "OK — I can't see your wallet on the table."
+
+
+def test_without_a_doubted_proposal_it_just_can_t_see_it() -> None:
+    agent = DoubtingAgent(doubted=NOT_HERE)
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    replies = dm.handle("where is my wallet?")
+    assert replies[-1].text == "I can't see your wallet on the table."
+    assert dm.pending is None and agent.shown[-1][0] == []
