@@ -149,7 +149,7 @@ def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarra
     if out.best == NOT_HERE and probs is not before:
         first = grounding_from_probs(before, threshold)
         if first.best != NOT_HERE:  # only the own-look check says "not here": worth asking
-            out = replace(out, doubted=first.best)
+            out = replace(out, doubted=first.best, doubted_confidence=first.confidence)
     return out
 
 

@@ -145,9 +145,11 @@ class Grounding:
     confidence: float  # probability of `best`
     runner_up: int  # second most likely proposal (NOT_HERE when fewer than two)
     margin: float  # probability gap between best and runner-up
-    # the proposal the grounder itself would have answered when a later check of what the
-    # object looks like turned the answer into NOT_HERE (`agent.head.among_lookalikes`)
+    # the proposal the grounder itself would have answered, and its probability then, when a
+    # later check of what the object looks like turned the answer into NOT_HERE
+    # (`agent.head.among_lookalikes`)
     doubted: int = NOT_HERE
+    doubted_confidence: float = 0.0
 
     @property
     def not_here(self) -> float:

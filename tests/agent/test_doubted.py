@@ -3,6 +3,7 @@ agent asks "is it this one?" instead of saying it can't see the object."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -25,6 +26,7 @@ def test_among_lookalikes_names_the_proposal_only_the_own_look_ruled_out() -> No
     confident = grounding_from_probs(np.array([0.7, 0.3], dtype=np.float32), 0.05)
     g = among_lookalikes(confident, z, [4], _unit([1, 0, 0])[None], 4, 0.05, look)
     assert g.best == NOT_HERE and g.doubted == 0
+    assert np.isclose(g.doubted_confidence, 0.7)
     # "not here" already won before the check: nothing to ask about
     absent = grounding_from_probs(np.array([0.2, 0.8], dtype=np.float32), 0.05)
     g = among_lookalikes(absent, z, [4], _unit([1, 0, 0])[None], 4, 0.05, look)
@@ -34,13 +36,14 @@ def test_among_lookalikes_names_the_proposal_only_the_own_look_ruled_out() -> No
 class DoubtingAgent(LookingAgent):
     """One proposal on the right; the grounding is "not here", doubted or not."""
 
-    def __init__(self, doubted: int) -> None:
+    def __init__(self, doubted: int, confidence: float = 0.7) -> None:
         super().__init__()
         self.config = AgentConfig()
         self.shown: list = []
         probs = np.array([0.2, 0.8], dtype=np.float32)
-        self.grounding = grounding_from_probs(probs, 0.5)
-        self.grounding = SimpleNamespace(**{**self.grounding.__dict__, "doubted": doubted})
+        self.grounding = replace(
+            grounding_from_probs(probs, 0.5), doubted=doubted, doubted_confidence=confidence
+        )
 
     def observe(self):
         return SimpleNamespace(proposals=[SimpleNamespace(centroid=(0.3, -0.2, 0.05))])
@@ -75,3 +78,10 @@ def test_without_a_doubted_proposal_it_just_can_t_see_it() -> None:
     replies = dm.handle("where is my wallet?")
     assert replies[-1].text == "I can't see your wallet on the table."
     assert dm.pending is None and agent.shown[-1][0] == []
+
+
+def test_a_doubted_guess_the_agent_would_not_have_trusted_anyway_is_not_asked_about() -> None:
+    agent = DoubtingAgent(doubted=0, confidence=0.2)  # under AgentConfig.min_confidence
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    assert dm.handle("where is my wallet?")[-1].text == "I can't see your wallet on the table."
+    assert dm.pending is None
