@@ -57,8 +57,14 @@ def penalise_lookalikes(
     s = z @ prototypes.T  # (N, K)
     others = np.delete(s, target, axis=1).max(axis=1)
     margin = np.minimum(s[:, target] - others, 0.0)
+    return _push_down(probs, LOOKALIKE_WEIGHT * margin)
+
+
+def _push_down(probs: np.ndarray, penalty: np.ndarray) -> np.ndarray:
+    """(N + 1,) probabilities with each proposal's log-probability changed by `penalty`
+    (N,), ≤ 0, and "not here" left as it is; renormalised."""
     logits = np.log(np.maximum(np.asarray(probs, dtype=np.float64), 1e-12))
-    logits[:-1] += LOOKALIKE_WEIGHT * margin
+    logits[:-1] += penalty
     e = np.exp(logits - logits.max())
     return (e / e.sum()).astype(np.float32)
 
@@ -120,10 +126,7 @@ def unlike_own_look(probs: np.ndarray, z: np.ndarray, look: OwnLook) -> np.ndarr
     if len(z) == 0 or look.floor is None:
         return probs
     s = np.asarray(z, dtype=np.float64) @ look.mean
-    logits = np.log(np.maximum(np.asarray(probs, dtype=np.float64), 1e-12))
-    logits[:-1] += UNLIKE_WEIGHT * np.minimum(s - look.floor, 0.0)
-    e = np.exp(logits - logits.max())
-    return (e / e.sum()).astype(np.float32)
+    return _push_down(probs, UNLIKE_WEIGHT * np.minimum(s - look.floor, 0.0))
 
 
 def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarray, object_id: int,
