@@ -381,9 +381,9 @@ class DialogueManager:
         ruled out the grounder's answer (`Grounding.doubted`), ask with that one boxed: yes
         goes on with it (`then(index)`), no is "I can't see it"."""
         cannot = f"I can't see {whose} {name} on the table."
-        i = getattr(g, "doubted", -1)
-        sure = getattr(g, "doubted_confidence", 0.0) >= self.agent.config.min_confidence
-        if i is None or i < 0 or not sure:  # a guess it would not have made anyway
+        i = g.doubted
+        if i < 0 or g.doubted_confidence < self.agent.config.min_confidence:
+            # nothing ruled out, or a guess it would not have made anyway
             self.agent.show_image(obs, [], f"no {name} here")
             return [cannot]
         self.agent.show_image(obs, [(i, "this one?")], f"is this {whose} {name}?")
