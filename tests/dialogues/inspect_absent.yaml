@@ -1,5 +1,5 @@
-# Asking for an object that is not on the table.
-known_limit: "another white mug (mug_01, a one-cue look-alike the person never taught) is taken for the coffee mug: the frozen features cannot tell them apart (docs/learning.md, Known limits)"
+# Asking for objects that are not on the table (and nothing that looks like them is).
+# With an untaught look-alike on the table instead: inspect_absent_lookalike.yaml.
 household: demo
 seed: 1
 speaker: Alex
@@ -13,5 +13,9 @@ taught:
 turns:
   - arrange: {kind: sparse, seed: 25}
   - remove: mug_03
+  - remove: mug_01  # the table's other white mug
   - say: where is my coffee mug?
     expect: {intent: inspect, reply: "can't see your coffee mug", held: none}
+  - remove: phone_02
+  - say: do you see Sam's phone?
+    expect: {intent: inspect, reply: "can't see Sam's phone", held: none}
