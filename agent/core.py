@@ -481,7 +481,7 @@ class Agent:
         """Propagate over the memory and fine-tune the personal grounder. Returns, per object,
         how many nodes propagation found."""
         from agent.learning import run_propagation
-        from agent.personal import PersonalTraining, train_personal
+        from agent.personal import NothingToLearn, PersonalTraining, train_personal
 
         say = progress or (lambda _f, _m: None)
         say(0.0, "finding it in my pictures")
@@ -496,15 +496,19 @@ class Agent:
             max_seconds=self.config.finetune_seconds,
             seed=self.config.seed,
         )
-        train_personal(
-            self.memory,
-            self.generic,
-            self.encoder.encoder_id,
-            self.text,
-            cfg,
-            progress=lambda f, m: say(f, m),
-            likely=stats.likely,
-        )
+        try:
+            train_personal(
+                self.memory,
+                self.generic,
+                self.encoder.encoder_id,
+                self.text,
+                cfg,
+                progress=lambda f, m: say(f, m),
+                likely=stats.likely,
+            )
+        except NothingToLearn as exc:  # the grounder in use stays as it is
+            log.warning("not fine-tuning: %s", exc)
+            return stats.propagated
         self.bus.publish(MemoryChanged("model", turn=self.turn))
         try:  # built now rather than on the next fetch's way to the arm
             self._lookalike_space()

@@ -613,9 +613,7 @@ class DialogueManager:
         from agent.events import MemoryChanged
 
         self.agent.bus.publish(MemoryChanged("renamed", object_id, name=new, turn=self.agent.turn))
-        with self._busy("finetune"):
-            self.agent.relearn(progress=self._progress("finetune"))
-        return [f"OK — your {old.name} is now called {new}."]
+        return [f"OK — your {old.name} is now called {new}.", *self._relearn_after_change()]
 
     def _on_correct(self, intent) -> list[str]:
         last = self.last
@@ -638,7 +636,19 @@ class DialogueManager:
             mem.set_labels([ids[right]], [last.object_id], "corrected")
             self.agent.show_image(obs, [(right, f"{whose} {obj.name}")], "corrected")
             msg = f"Sorry! So this is {whose} {obj.name} — I'll remember."
-        with self._busy("finetune"):
-            self.agent.relearn(progress=self._progress("finetune"))
         self.last = None
-        return [msg]
+        return [msg, *self._relearn_after_change()]
+
+    def _relearn_after_change(self) -> list[str]:
+        """Relearn after a change the memory already holds (a rename, a correction). If that
+        fails, the change stays and the person is told so, rather than "nothing was changed"."""
+        try:
+            with self._busy("finetune"):
+                self.agent.relearn(progress=self._progress("finetune"))
+        except Exception as exc:
+            log.exception("relearning after a memory change failed")
+            return [
+                f"(That is saved, but I couldn't relearn from it just now: "
+                f"{exc.__class__.__name__}. I'll try again the next time I learn something.)"
+            ]
+        return []

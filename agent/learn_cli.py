@@ -23,7 +23,9 @@ def _bar(fraction: float, message: str) -> None:
 
 def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> None:
     def common(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--memory", help="memory folder (default ~/.local/share/pga or $PGA_MEMORY)")
+        p.add_argument(
+            "--memory", help="memory folder (default $PGA_MEMORY, else ~/.local/share/pga/memory)"
+        )
         p.add_argument(
             "--connect",
             default=endpoint,

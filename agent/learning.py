@@ -580,11 +580,16 @@ def run_propagation(
     """`propagate_labels` over the memory's nodes, written back as "propagated" labels."""
     t0 = time.monotonic()
     table = learning_table(memory, encoder_id)
-    memory.clear_labels(source="propagated")
     res = propagate_labels(table, None, config, views, calibrate, head, passes)
     prop = res.sources == "propagated"
-    if prop.any():
-        memory.set_labels(table.ids[prop], res.labels[prop], "propagated", res.confidence[prop])
+    # one transaction: this encoder's nodes get the new labels and lose the stale ones; the
+    # nodes of another encoder (a memory made with a different one) keep theirs
+    stale = (table.sources == "propagated") & ~prop
+    write = prop | stale
+    if write.any():
+        labels = np.where(prop, res.labels, -1)[write]
+        conf = np.where(prop, res.confidence, np.nan)[write]  # NaN: no confidence
+        memory.set_labels(table.ids[write], labels, "propagated", conf)
     objects = sorted({int(v) for v in table.labels[table.fixed] if v >= 0})
     counts = {oid: int(((res.labels == oid) & prop).sum()) for oid in objects}
     likely = {} if res.likely is None else likely_by_node(table.ids, res.likely)

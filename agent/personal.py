@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from skills.errors import PgaError
+
 log = logging.getLogger(__name__)
 
 Progress = Callable[[float, str], None]
@@ -271,6 +273,11 @@ def distillation_examples(generic, frames: Sequence, text_encoder, rng: np.rando
     return out
 
 
+class NothingToLearn(PgaError, ValueError):
+    """The memory has no personal example for this encoder: nothing taught yet, or only
+    nodes of another image encoder (a memory made with a different one)."""
+
+
 @dataclass
 class PersonalTraining:
     epochs: int = 12
@@ -304,7 +311,10 @@ def train_personal(
         data = personal_examples(memory, encoder_id, text_encoder, rng, generic, likely)
     tuned = generic.copy()
     if not [e for e in data.examples if e.group == "personal"]:
-        raise ValueError("nothing personal to learn yet: teach an object first")
+        raise NothingToLearn(
+            f"nothing personal to learn yet for the image encoder {encoder_id}: teach an "
+            "object first (a memory made with another encoder needs its objects shown again)"
+        )
     losses = tuned.fit(
         data.examples,
         TrainConfig(

@@ -126,7 +126,9 @@ def add_parsers(sub: Any, endpoint: str | None = None, robot: str = "sim") -> No
     chat.set_defaults(func=_friendly(_terminal("chat")))
     say = rsub.add_parser("say", parents=[common], help="say one thing, print the answer")
     say.add_argument("text", nargs="?", help='e.g. "get my wallet"')
-    say.add_argument("--audio", type=Path, help="a WAV file (16 kHz mono) instead of text")
+    say.add_argument(
+        "--audio", type=Path, help="a WAV file instead of text (any rate; sent as it is)"
+    )
     say.add_argument("--json", action="store_true", help="print the answer's JSON")
     say.set_defaults(func=_friendly(_terminal("say")))
     watch = rsub.add_parser("watch", parents=[common], help="print the agent's events")
@@ -192,7 +194,10 @@ def _serve(args: argparse.Namespace) -> int:
         print(f"removed {args.remove_user}" if found else f"no user {args.remove_user!r}")
         return 0 if found else 1
     if args.list_users:
-        for u in store.users():
+        users = store.users()
+        if not users:
+            print(f"no users yet in {store.root}; add one: pga serve --add-user NAME")
+        for u in users:
             print(f"{u.name}\t{u.role}\t{'password' if u.password else 'certificate only'}")
         return 0
     if args.make_certs:
@@ -245,7 +250,7 @@ def _agent(args: argparse.Namespace) -> Iterator[Any]:
         from agent.remote.echo import EchoAgent
 
         mem = None
-        if args.memory:
+        if memory_path(args.memory) is not None:  # --memory or $PGA_MEMORY
             from memory import Memory
 
             mem = Memory.open(memory_path(args.memory))
@@ -278,7 +283,12 @@ def _run_service(store: Any, args: argparse.Namespace) -> int:
     security = resolve(listen, store, tls=args.tls, certs=args.certs, no_auth=args.no_auth)
     cfg = ServeConfig(robot=args.robot, listen=listen, security=security)
     done = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: done.set())
+
+    def on_sigterm(*_: object) -> None:  # `systemctl stop`, `kill`: stop, even while starting
+        done.set()
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_sigterm)
     with _agent(args) as agent, RemoteServer(agent, cfg):
         print(
             f"pga agent for robot {args.robot!r} serving on {', '.join(listen)}; "

@@ -315,14 +315,22 @@ def _check(expect: dict, res: TurnResult, svc) -> list[str]:
     return fails
 
 
+def printable(text: str) -> str:
+    """`text` with control characters shown as escapes: a script's junk input (escape
+    sequences, NULs) must not drive the terminal it is printed on."""
+    return "".join(
+        c if c.isprintable() or c == " " else c.encode("unicode_escape").decode() for c in text
+    )
+
+
 def _echo(echo, res: TurnResult, as_json: bool) -> None:
     if as_json:
         echo(json.dumps(res.to_dict()))
         return
     if res.action == "say":
-        echo(f"[{res.index}] you: {res.text[:120]}")
+        echo(f"[{res.index}] you: {printable(res.text[:120])}")
         for r in res.replies:
-            echo(f"    pga: {r}")
+            echo(f"    pga: {printable(r)}")
     else:
         echo(f"[{res.index}] ({res.action} {res.text})")
     for f in res.failures:

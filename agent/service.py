@@ -60,6 +60,16 @@ class AgentService:
         self.close()
 
     def start(self) -> None:
+        """Start the sim node (unless connecting to a robot), the robot client, the memory and
+        the agent. If any of it fails, what was started is stopped again before the error
+        goes up, so a failed start leaves no node or session behind (and the process exits)."""
+        try:
+            self._start()
+        except BaseException:
+            self.close()
+            raise
+
+    def _start(self) -> None:
         from agent.simproc import start_sim
         from memory import Memory
         from skills.robot import RobotClient

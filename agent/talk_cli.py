@@ -28,30 +28,37 @@ def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> N
     mem = sub.add_parser("memory", help="look at or edit the memory")
     mem.add_argument("--memory", help="memory folder (default ~/.local/share/pga/memory)")
     msub = mem.add_subparsers(dest="memory_command", required=True, metavar="WHAT")
-    msub.add_parser("list", help="the personal objects").set_defaults(func=_mem_list)
-    show = msub.add_parser("show", help="one object in detail")
+
+    def sub_parser(name: str, **kw) -> argparse.ArgumentParser:  # `--memory` after WHAT too
+        p = msub.add_parser(name, **kw)
+        p.add_argument("--memory", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        return p
+
+    sub_parser("list", help="the personal objects").set_defaults(func=_mem_list)
+    show = sub_parser("show", help="one object in detail")
     show.add_argument("name", help='"Alex\'s wallet" or "wallet"')
     show.set_defaults(func=_mem_show)
-    forget = msub.add_parser("forget", help="forget an object and what was learned about it")
+    forget = sub_parser("forget", help="forget an object and what was learned about it")
     forget.add_argument("name")
     forget.add_argument("--yes", action="store_true", help="do not ask")
     forget.set_defaults(func=_mem_forget)
-    rename = msub.add_parser("rename", help="rename an object")
+    rename = sub_parser("rename", help="rename an object")
     rename.add_argument("name")
     rename.add_argument("new_name")
     rename.set_defaults(func=_mem_rename)
-    exp = msub.add_parser("export", help="write the whole memory to one archive file")
+    exp = sub_parser("export", help="write the whole memory to one archive file")
     exp.add_argument("file")
+    exp.add_argument("--force", action="store_true", help="replace an existing file")
     exp.set_defaults(func=_mem_export)
-    imp = msub.add_parser("import", help="replace the memory with an exported archive")
+    imp = sub_parser("import", help="replace the memory with an exported archive")
     imp.add_argument("file")
     imp.add_argument("--force", action="store_true", help="replace an existing memory (kept aside)")
     imp.set_defaults(func=_mem_import)
-    msub.add_parser("check", help="verify the database and its files").set_defaults(func=_mem_check)
-    back = msub.add_parser("backup", help="copy the memory to a folder")
+    sub_parser("check", help="verify the database and its files").set_defaults(func=_mem_check)
+    back = sub_parser("backup", help="copy the memory to a folder")
     back.add_argument("dest")
     back.set_defaults(func=_mem_backup)
-    rest = msub.add_parser("restore", help="restore the memory from a backup folder")
+    rest = sub_parser("restore", help="restore the memory from a backup folder")
     rest.add_argument("src")
     rest.add_argument(
         "--force", action="store_true", help="replace an existing memory (kept aside)"
@@ -90,7 +97,19 @@ def _say(args: argparse.Namespace) -> int:
         # the person answers by typing it (`pga say "…"`)
         for reply in svc.say(text, unsure=unsure):
             print(reply.text)
+        if svc.dialogue is not None and svc.dialogue.pending is not None:
+            print(one_turn_hint(svc.dialogue.last_intent))
     return 0
+
+
+def one_turn_hint(intent) -> str:
+    """What to do about a question `pga say` cannot hear the answer to (it is one turn)."""
+    if intent is not None and str(intent.kind) == "forget":
+        return (
+            "(pga say is one turn, so it cannot hear your answer: to forget without being "
+            'asked, run `pga memory forget "NAME" --yes`)'
+        )
+    return "(pga say is one turn, so it cannot hear your answer: answer it in `pga chat`)"
 
 
 def _script(args: argparse.Namespace) -> int:
@@ -104,9 +123,20 @@ def _script(args: argparse.Namespace) -> int:
 
 
 def _open(args: argparse.Namespace):
+    """The memory these commands look at or edit. A folder without one is refused rather
+    than made: a mistyped --memory or $PGA_MEMORY must not look like an empty memory."""
     from memory import Memory
+    from memory.paths import DB_NAME, default_memory_dir
+    from skills.errors import PgaError
 
-    return Memory.open(memory_path(args.memory))
+    path = memory_path(args.memory) or default_memory_dir()
+    if not (path / DB_NAME).exists():
+        raise PgaError(
+            f"there is no memory in {path} (check --memory or $PGA_MEMORY). The agent makes "
+            "one when it first starts (`pga chat`); `pga memory import ARCHIVE` or "
+            "`pga memory restore FOLDER` makes one from a copy"
+        )
+    return Memory.open(path)
 
 
 def _find(mem, name: str):
@@ -171,11 +201,18 @@ def _mem_show(args: argparse.Namespace) -> int:
 
 
 def _mem_forget(args: argparse.Namespace) -> int:
+    from skills.errors import PgaError
+
     with _open(args) as mem:
         obj, users = _find(mem, args.name)
         label = f"{users[obj.owner]}'s {obj.name}"
         if not args.yes:
-            answer = input(f"Forget {label} and everything learned about it? [y/N] ")
+            if not sys.stdin.isatty():
+                raise PgaError(f"not forgetting {label} without asking: pass --yes")
+            try:
+                answer = input(f"Forget {label} and everything learned about it? [y/N] ")
+            except EOFError:
+                answer = ""
             if answer.strip().lower() not in ("y", "yes"):
                 print("kept")
                 return 1
@@ -188,16 +225,46 @@ def _mem_forget(args: argparse.Namespace) -> int:
 
 
 def _mem_rename(args: argparse.Namespace) -> int:
+    from skills.errors import PgaError
+
     with _open(args) as mem:
         obj, users = _find(mem, args.name)
-        mem.rename_object(obj.id, args.new_name)
-        print(f"{users[obj.owner]}'s {obj.name} is now {args.new_name}")
+        new = _new_name(args.new_name, users[obj.owner])
+        try:
+            mem.rename_object(obj.id, new)
+        except ValueError as exc:
+            raise PgaError(f"{exc}; nothing changed") from None
+        print(f"{users[obj.owner]}'s {obj.name} is now {users[obj.owner]}'s {new}")
     return 0
 
 
+def _new_name(text: str, owner: str) -> str:
+    """A new name as a person writes it: "purse", "my purse" or "Anna's purse" (the owner's
+    own name only: renaming never gives an object to someone else)."""
+    from skills.errors import PgaError
+
+    name = text.strip()
+    if name.lower().startswith("my "):
+        name = name[3:].strip()
+    whose, sep, rest = name.partition("'s ")
+    if sep and rest.strip():
+        if whose.strip().lower() != owner.lower():
+            raise PgaError(
+                f"a rename cannot give {owner}'s object to {whose.strip()}; nothing changed"
+            )
+        name = rest.strip()
+    return name
+
+
 def _mem_export(args: argparse.Namespace) -> int:
+    from memory.errors import MemoryExistsError
+    from skills.errors import PgaError
+
     with _open(args) as mem:
-        print(f"wrote {mem.export(args.file)}")
+        try:
+            print(f"wrote {mem.export(args.file, overwrite=args.force)}")
+        except MemoryExistsError:
+            raise PgaError(f"{args.file} exists; choose another name or pass --force") from None
     return 0
 
 

@@ -50,8 +50,10 @@ _CORRUPT_CODES = {"SQLITE_CORRUPT", "SQLITE_NOTADB"}
 def _corrupt(db: Path, detail: str) -> MemoryCorruptError:
     return MemoryCorruptError(
         f"the memory database {db} is damaged ({detail}). It has not been changed. Restore a "
-        f"backup (`pga memory import ARCHIVE --memory DIR`, or Memory.restore), or move the "
-        f"file aside to start an empty memory."
+        f"copy (`pga memory import ARCHIVE --memory {db.parent} --force` for an exported "
+        f"archive, `pga memory restore BACKUP_FOLDER --memory {db.parent} --force` for a "
+        f"backup; the damaged one is kept aside), or move the file aside to start an empty "
+        f"memory."
     )
 
 

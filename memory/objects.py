@@ -127,8 +127,10 @@ class ObjectsMixin(Base):
             (owner, name_key(name), except_id),
         ).fetchone()
         if row is not None:
+            user = conn.execute("SELECT name FROM users WHERE id = ?", (owner,)).fetchone()
+            who = user["name"] if user is not None else f"user {owner}"
             raise DuplicateNameError(
-                f"user {owner} already has an object called {row['name']!r} (id {row['id']}); "
+                f"{who} already has an object called {row['name']!r} (id {row['id']}); "
                 "choose another name, or rename or forget that one"
             )
 

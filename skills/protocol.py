@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from skills.errors import PgaError
+
 DEFAULT_ROBOT = "sim"
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
@@ -49,6 +51,8 @@ def zenoh_config(
     here: by default nothing leaves the loopback interface (shared/ref/stack-notes.md, 3).
     Pass it to `zenoh.Config.from_json5(json.dumps(cfg))`.
     """
+    for endpoint in [*(listen or []), *(connect or [])]:
+        check_endpoint(endpoint)
     cfg: dict = {
         "mode": mode,
         "listen": {"endpoints": list(listen or [])},
@@ -56,6 +60,29 @@ def zenoh_config(
         "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
     }
     return cfg
+
+
+ENDPOINT_PROTOCOLS = ("tcp", "udp", "tls", "quic", "ws", "unixsock-stream")
+
+
+class BadEndpointError(PgaError, ValueError):
+    """An endpoint that is not `PROTOCOL/ADDRESS:PORT`."""
+
+
+def check_endpoint(endpoint: str) -> str:
+    """`endpoint` if it reads as a Zenoh endpoint (`tcp/127.0.0.1:7447`), else a
+    BadEndpointError that says what one looks like — before Zenoh gets to refuse it."""
+    proto, sep, address = str(endpoint).partition("/")
+    if proto == "unixsock-stream" and address:
+        return endpoint
+    host, colon, port = address.split("#")[0].split("?")[0].rpartition(":")  # #iface=lo etc.
+    good = sep and proto in ENDPOINT_PROTOCOLS and colon and host and port.isdigit()
+    if not good or not 0 < int(port) < 65536:
+        raise BadEndpointError(
+            f"{str(endpoint)[:80]!r} is not an endpoint: write PROTOCOL/ADDRESS:PORT, "
+            "e.g. tcp/127.0.0.1:7447"
+        )
+    return endpoint
 
 
 def ok(**fields: object) -> dict:

@@ -48,8 +48,10 @@ def snapshot(
     if problems:
         raise RuntimeError("the scene did not settle: " + "; ".join(problems))
     written = [Path(out)]
+    written[0].parent.mkdir(parents=True, exist_ok=True)  # as `pga memory export` does
     Image.fromarray(frame.rgb).save(written[0])
     if depth_out is not None:
         written.append(Path(depth_out))
+        written[1].parent.mkdir(parents=True, exist_ok=True)
         colourise_depth(frame.depth).save(written[1])
     return written
