@@ -95,15 +95,20 @@ def _say(args: argparse.Namespace) -> int:
     with AgentService(cfg) as svc:
         # heard unsurely, an action is asked about ("Did you say …?"): this is one turn, so
         # the person answers by typing it (`pga say "…"`)
-        for reply in svc.say(text, unsure=unsure):
+        replies = svc.say(text, unsure=unsure)
+        for reply in replies:
             print(reply.text)
-        if svc.dialogue is not None and svc.dialogue.pending is not None:
-            print(one_turn_hint(svc.dialogue.last_intent))
+        if replies and replies[-1].asks:
+            intent = getattr(getattr(svc, "dialogue", None), "last_intent", None)
+            print(one_turn_hint(intent, text if unsure else None))
     return 0
 
 
-def one_turn_hint(intent) -> str:
-    """What to do about a question `pga say` cannot hear the answer to (it is one turn)."""
+def one_turn_hint(intent, heard: str | None = None) -> str:
+    """What to do about a question `pga say` cannot hear the answer to (it is one turn);
+    `heard`: the transcript it asks about ("Did you say …?")."""
+    if heard is not None:
+        return f'(pga say is one turn: if that is what you said, type it: pga say "{heard}")'
     if intent is not None and str(intent.kind) == "forget":
         return (
             "(pga say is one turn, so it cannot hear your answer: to forget without being "

@@ -165,7 +165,8 @@ def test_pga_say_audio_heard_unsurely_asks_and_stops(monkeypatch, tmp_path, caps
                               household="demo", connect=None, user=None)  # fmt: skip
     assert _say(args) == 0
     assert said == [("get my keys", True)]
-    assert "Did you say" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "Did you say" in out and 'type it: pga say "get my keys"' in out
 
 
 def test_an_open_question_is_answered_only_by_the_person_asked() -> None:

@@ -141,3 +141,4 @@ def test_pga_say_points_to_what_answers_its_question() -> None:
 
     assert "pga memory forget" in one_turn_hint(SimpleNamespace(kind="forget"))
     assert "pga chat" in one_turn_hint(SimpleNamespace(kind="fetch"))
+    assert 'pga say "get my keys"' in one_turn_hint(SimpleNamespace(kind="fetch"), "get my keys")
