@@ -378,20 +378,28 @@ class DialogueManager:
 
     def _not_seen(self, obs, g, whose, name, then) -> list[str]:
         """Say "I can't see it" — or, where only the check of what the object looks like
-        ruled out the grounder's answer (`Grounding.doubted`), ask with that one boxed: yes
-        goes on with it (`then(index)`), no is "I can't see it"."""
+        ruled out the grounder's answer (`Grounding.doubted`), or where a proposal looks like
+        the object usually does although the grounder said "not here"
+        (`Grounding.looks_like`), ask with that one boxed: yes goes on with it
+        (`then(index)`), no is "I can't see it"."""
         cannot = f"I can't see {whose} {name} on the table."
-        i = g.doubted
+        i, looks = g.doubted, False
         if i < 0 or g.doubted_confidence < self.agent.config.min_confidence:
-            # nothing ruled out, or a guess it would not have made anyway
+            # nothing ruled out, or a guess it would not have made anyway; but the grounder's
+            # "not here" may still stand beside something that looks just like the object
+            i, looks = g.looks_like, True
+        if i < 0:
             self.agent.show_image(obs, [], f"no {name} here")
             return [cannot]
         self.agent.show_image(obs, [(i, "this one?")], f"is this {whose} {name}?")
         c = obs.proposals[i].centroid
         self.state = State.CONFIRMING
         self.pending = Pending(on_yes=lambda: then(i), on_no=lambda: [f"OK — {cannot}"])
+        where = place_words(c[0], c[1])
+        if looks:
+            return [f"I'm not sure I can see {whose} {name} — is it the one {where}?"]
         return [
-            f"I'm not sure I can see {whose} {name}: the one {place_words(c[0], c[1])} "
+            f"I'm not sure I can see {whose} {name}: the one {where} "
             "looks a little different. Is it this one?"
         ]
 

@@ -84,6 +84,7 @@ def prototypes(z: np.ndarray, labels: np.ndarray) -> tuple[list[int], np.ndarray
 # where it was found (`unlike_own_look`); chosen on the `demo` household (docs/learning.md, §4).
 UNLIKE_WEIGHT = 8.0  # log-probability per unit of similarity below the object's own floor
 OWN_FLOOR_QUANTILE = 0.05  # the floor: this quantile of its own nodes' similarity to their mean
+OWN_USUAL_QUANTILE = 0.10  # "looks like it usually does": at least this quantile (see below)
 OWN_MIN_NODES = 5  # fewer table nodes than this: no floor (one crop says nothing of its spread)
 OWN_SOURCES = ("taught", "propagated", "corrected")  # table pictures; views are close-ups
 
@@ -97,6 +98,7 @@ class OwnLook:
     mean: np.ndarray  # (H,)
     floor: float | None
     nodes: int
+    usual: float | None = None  # the OWN_USUAL_QUANTILE of the same similarities
 
 
 def own_looks(z: np.ndarray, labels: np.ndarray, sources: np.ndarray) -> dict[int, OwnLook]:
@@ -109,10 +111,11 @@ def own_looks(z: np.ndarray, labels: np.ndarray, sources: np.ndarray) -> dict[in
         rows = np.asarray(z, dtype=np.float32)[table & (labels == oid)]
         mean = rows.mean(axis=0)
         mean = mean / max(float(np.linalg.norm(mean)), 1e-9)
-        floor = None
+        floor = usual = None
         if len(rows) >= OWN_MIN_NODES:
             floor = float(np.quantile(rows @ mean, OWN_FLOOR_QUANTILE))
-        out[oid] = OwnLook(mean.astype(np.float32), floor, len(rows))
+            usual = float(np.quantile(rows @ mean, OWN_USUAL_QUANTILE))
+        out[oid] = OwnLook(mean.astype(np.float32), floor, len(rows), usual)
     return out
 
 
@@ -153,7 +156,24 @@ def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarra
         first = grounding_from_probs(before, threshold)
         if first.best != NOT_HERE:  # only the own-look check says "not here": worth asking
             out = replace(out, doubted=first.best, doubted_confidence=first.confidence)
+    if out.best == NOT_HERE and out.doubted == NOT_HERE and own is not None:
+        out = replace(out, looks_like=looks_like_own(z, own))
     return out
+
+
+def looks_like_own(z: np.ndarray, look: OwnLook) -> int:
+    """The proposal that looks most like the object usually does on the tables where it was
+    found — its similarity to `look.mean` at least `look.usual`, reached by 90 % of those
+    appearances — or NOT_HERE. Where the grounder says "not here", the agent asks about this
+    one instead ("is this your …?"): on the `demo` home (N = 400) that turned 36 of 41 wrong
+    "I can't see it" answers into right questions, and asked about a wrong object on 1 of
+    126 tables without the object (docs/learning.md, §4)."""
+    from skills.ground import NOT_HERE
+
+    if len(z) == 0 or look.usual is None:
+        return NOT_HERE
+    s = np.asarray(z, dtype=np.float64) @ look.mean
+    return int(np.argmax(s)) if float(s.max()) >= look.usual else NOT_HERE
 
 
 def load_head(encoder_id: str, path: Path = HEAD_PATH) -> np.ndarray | None:

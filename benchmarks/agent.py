@@ -5,7 +5,9 @@
   (the sim node steps physics at wall-clock speed, as a real arm moves);
 * fetch latency: from the fetch utterance to the arm moving (the robot's own state stream);
 * fetch success over scripted fetches in heterogeneous and homogeneous tables: the named
-  object ends on the handover tray (sim truth, for scoring only).
+  object ends on the handover tray (sim truth, for scoring only); and again where the agent
+  asked "is it this one?" about a boxed candidate, after the person answers it truthfully
+  (yes when the box is on the named object — sim truth standing in for the person's eyes).
 """
 
 from __future__ import annotations
@@ -66,6 +68,25 @@ def timed_turn(svc, utterance: str, timeout: float = 30.0) -> tuple[list, float 
     return replies, out.get("latency")
 
 
+def asked_about(svc, replies: list, shown: list):
+    """The pixel box of the one candidate the agent's last reply asks a yes/no question about
+    ("is it this one?"), or None: no question, or another kind ("which one?")."""
+    from agent.dialogue import State
+
+    if not replies or not replies[-1].asks or svc.dialogue.state != State.CONFIRMING:
+        return None
+    boxed = [e.boxes for e in shown if len(e.boxes) == 1 and e.boxes[0][1] == "this one?"]
+    return boxed[-1][0][0] if boxed else None
+
+
+def box_shows(robot, box, name: str) -> bool:
+    """Whether `box` (pixels) is on the sim object `name` (IoU > 0.5 with its true box)."""
+    from skills.boxes import iou
+
+    truth = [o for o in robot.sim_objects(boxes=True) if o["name"] == name and "box" in o]
+    return bool(truth) and iou(box, truth[0]["box"]) > 0.5
+
+
 def main(argv: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog="pga bench agent", description=__doc__)
     parser.add_argument("--household", default="demo")
@@ -75,6 +96,7 @@ def main(argv: Sequence[str]) -> int:
     args = parser.parse_args(argv)
 
     from agent.core import AgentConfig
+    from agent.events import ImageShown
     from agent.service import AgentService, ServiceConfig
     from benchmarks.home import build_home
 
@@ -109,24 +131,36 @@ def main(argv: Sequence[str]) -> int:
         with AgentService(cfg) as svc:
             svc.agent.warm_up()
             tray = svc.robot.description()["handover_spot"]
+            shown: list = []
+            svc.bus.subscribe(lambda e: shown.append(e) if isinstance(e, ImageShown) else None)
+
+            def on_tray(name: str) -> bool:
+                pos = {o["name"]: o["pos"] for o in svc.robot.sim_objects()}[name]
+                return math.dist(pos[:2], tray[:2]) < TRAY_RADIUS
+
             for k in range(args.fetches):
                 obj = objects[k % len(objects)]
                 kind = ("heterogeneous", "homogeneous")[k % 2]
                 svc.robot.sim_reset(kind, 61_000 + k, include=[obj["instance"]])
                 svc.dialogue.speaker = obj["owner"]
+                shown.clear()
                 replies, latency = timed_turn(svc, f"bring me my {obj['name']}")
-                pos = {o["name"]: o["pos"] for o in svc.robot.sim_objects()}[obj["instance"]]
-                ok = math.dist(pos[:2], tray[:2]) < TRAY_RADIUS
+                ok = on_tray(obj["instance"])
                 if latency is not None:
                     latencies.append(latency)
-                outcomes.append(
-                    {
-                        "kind": kind,
-                        "object": obj["instance"],
-                        "ok": ok,
-                        "reply": replies[-1].text if replies else "",
-                    }
-                )
+                row = {
+                    "kind": kind,
+                    "object": obj["instance"],
+                    "ok": ok,
+                    "reply": replies[-1].text if replies else "",
+                }
+                box = asked_about(svc, replies, shown)
+                if box is not None:  # "is it this one?": the person looks and answers
+                    right = box_shows(svc.robot, box, obj["instance"])
+                    answer = svc.say("yes" if right else "no")
+                    row.update(asked=True, asked_right=right, answer=answer[-1].text)
+                row["ok_answered"] = on_tray(obj["instance"])
+                outcomes.append(row)
                 progress(k + 1, args.fetches, "fetches")
         lat = spread(latencies)
         metrics["fetch_to_moving_median_s"] = round(lat["median"], 2)
@@ -135,6 +169,14 @@ def main(argv: Sequence[str]) -> int:
             sel = [o["ok"] for o in outcomes if o["kind"] == kind]
             metrics[f"fetch_success_{kind}"] = round(statistics.mean(sel), 3) if sel else 0.0
         metrics["fetch_success"] = round(statistics.mean(o["ok"] for o in outcomes), 3)
+        metrics["fetch_success_answered"] = round(
+            statistics.mean(o["ok_answered"] for o in outcomes), 3
+        )
+        asked = [o for o in outcomes if o.get("asked")]
+        metrics["asked_is_it_this_one"] = round(len(asked) / len(outcomes), 3)
+        metrics["asked_about_the_right_one"] = (
+            round(statistics.mean(o["asked_right"] for o in asked), 3) if asked else 0.0
+        )
         metrics["fetches"] = len(outcomes)
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -145,7 +187,11 @@ def main(argv: Sequence[str]) -> int:
         "real duration), then propagation and fine-tuning. Fetch latency: utterance to the "
         "first robot state with `moving: true`. Fetch success: the named object ends on the "
         "handover tray, over scripted fetches alternating heterogeneous and homogeneous "
-        "tables (fast physics)."
+        "tables (fast physics). fetch_success_answered: the same after the person answers "
+        'the agent\'s "is it this one?" truthfully (the box on the named object: sim truth '
+        "standing in for their eyes); asked_is_it_this_one: share of fetches with that "
+        "question, asked_about_the_right_one: share of those whose box was the object. "
+        '"Which one?" questions stay unanswered (failures in both).'
     )
     targets = {
         "teach_to_ready_seconds": results.Target("<=", 60.0),

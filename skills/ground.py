@@ -150,6 +150,9 @@ class Grounding:
     # (`agent.head.among_lookalikes`)
     doubted: int = NOT_HERE
     doubted_confidence: float = 0.0
+    # where the answer is NOT_HERE and nothing was doubted: a proposal that looks like the
+    # object usually does (`agent.head.looks_like_own`), worth asking about
+    looks_like: int = NOT_HERE
 
     @property
     def not_here(self) -> float:

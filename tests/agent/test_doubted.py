@@ -10,7 +10,7 @@ import numpy as np
 
 from agent.core import AgentConfig
 from agent.dialogue import DialogueManager, State
-from agent.head import OwnLook, among_lookalikes
+from agent.head import OwnLook, among_lookalikes, looks_like_own
 from skills.ground import NOT_HERE, grounding_from_probs
 from tests.agent.test_stop import LookingAgent
 
@@ -36,13 +36,16 @@ def test_among_lookalikes_names_the_proposal_only_the_own_look_ruled_out() -> No
 class DoubtingAgent(LookingAgent):
     """One proposal on the right; the grounding is "not here", doubted or not."""
 
-    def __init__(self, doubted: int, confidence: float = 0.7) -> None:
+    def __init__(self, doubted: int, confidence: float = 0.7, looks_like: int = NOT_HERE) -> None:
         super().__init__()
         self.config = AgentConfig()
         self.shown: list = []
         probs = np.array([0.2, 0.8], dtype=np.float32)
         self.grounding = replace(
-            grounding_from_probs(probs, 0.5), doubted=doubted, doubted_confidence=confidence
+            grounding_from_probs(probs, 0.5),
+            doubted=doubted,
+            doubted_confidence=confidence,
+            looks_like=looks_like,
         )
 
     def observe(self):
@@ -85,3 +88,34 @@ def test_a_doubted_guess_the_agent_would_not_have_trusted_anyway_is_not_asked_ab
     dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
     assert dm.handle("where is my wallet?")[-1].text == "I can't see your wallet on the table."
     assert dm.pending is None
+
+
+def test_looks_like_own_is_the_most_alike_proposal_only_above_the_usual_bar() -> None:
+    look = OwnLook(_unit([1, 0, 0]), floor=0.8, nodes=20, usual=0.9)
+    z = np.stack([_unit([1, 0.6, 0]), _unit([1, 0.1, 0]), _unit([0, 1, 0])])
+    assert looks_like_own(z, look) == 1
+    assert looks_like_own(z[[0, 2]], look) == NOT_HERE  # 0.86 < 0.9: not its usual look
+    assert looks_like_own(z, OwnLook(look.mean, floor=None, nodes=3)) == NOT_HERE
+
+
+def test_among_lookalikes_names_what_looks_like_the_object_where_the_grounder_says_not_here():
+    look = OwnLook(_unit([1, 0, 0]), floor=0.8, nodes=20, usual=0.9)
+    z = np.stack([_unit([0, 1, 0]), _unit([1, 0.1, 0])])
+    absent = grounding_from_probs(np.array([0.1, 0.2, 0.7], dtype=np.float32), 0.05)
+    g = among_lookalikes(absent, z, [4], _unit([1, 0, 0])[None], 4, 0.05, look)
+    assert g.best == NOT_HERE and g.doubted == NOT_HERE and g.looks_like == 1
+    # a confident answer is left as it is: nothing to ask about
+    sure = grounding_from_probs(np.array([0.05, 0.9, 0.05], dtype=np.float32), 0.05)
+    g = among_lookalikes(sure, z, [4], _unit([1, 0, 0])[None], 4, 0.05, look)
+    assert g.best == 1 and g.looks_like == NOT_HERE
+
+
+def test_not_here_beside_something_that_looks_like_it_is_asked_about() -> None:
+    agent = DoubtingAgent(doubted=NOT_HERE, looks_like=0)
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    replies = dm.handle("where is my wallet?")
+    assert replies[-1].text == "I'm not sure I can see your wallet — is it the one on the right?"
+    assert replies[-1].asks and agent.shown[-1][0] == [(0, "this one?")]
+    assert dm.handle("yes")[-1].text == "Your wallet is on the right of the table — I've boxed it."
+    dm.handle("where is my wallet?")
+    assert dm.handle("no")[-1].text == "OK — I can't see your wallet on the table."
