@@ -362,7 +362,10 @@ class DialogueManager:
                 obs, g, whose, obj.name,
                 lambda i: self._say_where(obs, object_id, i, -1, whose, obj.name, question),
             )  # fmt: skip
-        return self._say_where(obs, object_id, best, runner, whose, obj.name, question)
+        said = self._say_where(obs, object_id, best, runner, whose, obj.name, question)
+        if g.unusual:  # said where, but honestly
+            said[-1] += " It looks a little different from usual, though, so I am not sure."
+        return said
 
     def _say_where(self, obs, object_id, best, runner, whose, name, question) -> list[str]:
         self.agent.show_image(obs, [(best, f"{whose} {name}")], f"{whose} {name}")
@@ -470,7 +473,26 @@ class DialogueManager:
             )  # fmt: skip
         if self._ambiguous(g):
             return self._clarify(obs, object_id, best, runner, whose, obj.name)
+        if g.unusual:  # it looks less like the object than it usually does: ask first
+            return self._confirm_unusual(
+                obs, best, whose, obj.name,
+                lambda: self._do_fetch(obs, object_id, best, runner, whose, obj.name),
+            )  # fmt: skip
         return self._do_fetch(obs, object_id, best, runner, whose, obj.name)
+
+    def _confirm_unusual(self, obs, best, whose, name, then) -> list[str]:
+        """Ask about the best proposal, boxed, before acting on it: it looks less like the
+        object than 90 % of its own pictures on the tables (`Grounding.unusual`)."""
+        self.agent.show_image(obs, [(best, "this one?")], f"is this {whose} {name}?")
+        c = obs.proposals[best].centroid
+        self.state = State.CONFIRMING
+        self.pending = Pending(
+            on_yes=then, on_no=lambda: [f"OK — then I can't see {whose} {name} on the table."]
+        )
+        return [
+            f"Is this {whose} {name}, the one {place_words(c[0], c[1])}? It looks a little "
+            "different from usual."
+        ]
 
     def _clarify(self, obs, object_id, best, runner, whose, name) -> list[str]:
         a = self.agent.describe(obs, best, [runner])

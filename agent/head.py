@@ -86,6 +86,7 @@ UNLIKE_WEIGHT = 8.0  # log-probability per unit of similarity below the object's
 OWN_FLOOR_QUANTILE = 0.05  # the floor: this quantile of its own nodes' similarity to their mean
 OWN_USUAL_QUANTILE = 0.10  # "looks like it usually does": at least this quantile (see below)
 OWN_MIN_NODES = 5  # fewer table nodes than this: no floor (one crop says nothing of its spread)
+OWN_USUAL_MIN_NODES = 20  # and no `usual` (a 10 % quantile of fewer is its lowest one or two)
 OWN_SOURCES = ("taught", "propagated", "corrected")  # table pictures; views are close-ups
 
 
@@ -114,6 +115,7 @@ def own_looks(z: np.ndarray, labels: np.ndarray, sources: np.ndarray) -> dict[in
         floor = usual = None
         if len(rows) >= OWN_MIN_NODES:
             floor = float(np.quantile(rows @ mean, OWN_FLOOR_QUANTILE))
+        if len(rows) >= OWN_USUAL_MIN_NODES:
             usual = float(np.quantile(rows @ mean, OWN_USUAL_QUANTILE))
         out[oid] = OwnLook(mean.astype(np.float32), floor, len(rows), usual)
     return out
@@ -138,7 +140,11 @@ def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarra
     proposals in the prototypes' space; skipped where the memory knows fewer than two objects
     or not this one), then `unlike_own_look` with `own`, the object's look (where known);
     unchanged where the frame has no proposal. Where only the own-look check turned the answer
-    into "not here", `Grounding.doubted` is the proposal it ruled out (the agent asks)."""
+    into "not here", `Grounding.doubted` is the proposal it ruled out (the agent asks); where
+    the grounder itself said "not here", `Grounding.looks_like` is a proposal that looks like
+    the object usually does (`looks_like_own`); where the answer is a proposal less like the
+    object than its usual look (`OwnLook.usual`), `Grounding.unusual` is set (the agent asks
+    before it fetches it)."""
     from skills.ground import NOT_HERE, grounding_from_probs
 
     if len(z) == 0:
@@ -158,6 +164,8 @@ def among_lookalikes(grounding, z: np.ndarray, ids: list[int], protos: np.ndarra
             out = replace(out, doubted=first.best, doubted_confidence=first.confidence)
     if out.best == NOT_HERE and out.doubted == NOT_HERE and own is not None:
         out = replace(out, looks_like=looks_like_own(z, own))
+    elif out.best != NOT_HERE and own is not None and own.usual is not None:
+        out = replace(out, unusual=bool(float(z[out.best] @ own.mean) < own.usual))
     return out
 
 

@@ -153,6 +153,9 @@ class Grounding:
     # where the answer is NOT_HERE and nothing was doubted: a proposal that looks like the
     # object usually does (`agent.head.looks_like_own`), worth asking about
     looks_like: int = NOT_HERE
+    # `best` looks less like the object than 90 % of its own table appearances did
+    # (`agent.head.among_lookalikes`): the agent asks before it acts on it
+    unusual: bool = False
 
     @property
     def not_here(self) -> float:

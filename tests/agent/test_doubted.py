@@ -119,3 +119,59 @@ def test_not_here_beside_something_that_looks_like_it_is_asked_about() -> None:
     assert dm.handle("yes")[-1].text == "Your wallet is on the right of the table — I've boxed it."
     dm.handle("where is my wallet?")
     assert dm.handle("no")[-1].text == "OK — I can't see your wallet on the table."
+
+
+def test_an_unusual_looking_answer_is_asked_about_before_fetching() -> None:
+    look = OwnLook(_unit([1, 0, 0]), floor=0.5, nodes=20, usual=0.95)
+    z = np.stack([_unit([1, 0.5, 0]), _unit([0, 1, 0])])  # the best: 0.89, under usual
+    sure = grounding_from_probs(np.array([0.9, 0.05, 0.05], dtype=np.float32), 0.05)
+    g = among_lookalikes(sure, z, [4], _unit([1, 0, 0])[None], 4, 0.05, look)
+    assert g.best == 0 and g.unusual
+    usual = replace(look, usual=0.8)
+    assert not among_lookalikes(sure, z, [4], _unit([1, 0, 0])[None], 4, 0.05, usual).unusual
+
+
+class UnusualAgent(DoubtingAgent):
+    def __init__(self) -> None:
+        super().__init__(doubted=NOT_HERE)
+        probs = np.array([0.9, 0.1], dtype=np.float32)
+        self.grounding = replace(grounding_from_probs(probs, 0.05), unusual=True)
+        self.fetched: list[int] = []
+
+
+def test_fetch_of_an_unusual_looking_one_asks_and_no_leaves_it(monkeypatch) -> None:
+    agent = UnusualAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    monkeypatch.setattr(dm, "_do_fetch", lambda obs, oid, i, *a: agent.fetched.append(i) or ["ok"])
+    replies = dm.handle("bring me my wallet")
+    assert replies[-1].text == (
+        "Is this your wallet, the one on the right? It looks a little different from usual."
+    )
+    assert replies[-1].asks and agent.shown[-1][0] == [(0, "this one?")] and not agent.fetched
+    assert dm.handle("no")[-1].text == "OK — then I can't see your wallet on the table."
+    assert not agent.fetched
+    dm.handle("bring me my wallet")
+    assert dm.handle("yes")[-1].text == "ok" and agent.fetched == [0]
+
+
+def test_inspect_of_an_unusual_looking_one_says_where_and_that_it_is_not_sure() -> None:
+    dm = DialogueManager(UnusualAgent(), speaker="Alex")  # type: ignore[arg-type]
+    assert dm.handle("where is my wallet?")[-1].text == (
+        "Your wallet is on the right of the table — I've boxed it. It looks a little different "
+        "from usual, though, so I am not sure."
+    )
+    assert dm.pending is None
+
+
+def test_own_looks_knows_the_usual_look_only_from_enough_table_nodes() -> None:
+    from agent.head import OWN_USUAL_MIN_NODES, own_looks
+
+    rng = np.random.default_rng(0)
+    n = OWN_USUAL_MIN_NODES
+    z = rng.normal(size=(2 * n, 4)).astype(np.float32) + np.array([5, 0, 0, 0], np.float32)
+    z /= np.linalg.norm(z, axis=1, keepdims=True)
+    labels = np.array([1] * n + [2] * (n - 1) + [-1])
+    looks = own_looks(z, labels, np.array(["propagated"] * (2 * n), dtype=object))
+    assert looks[1].usual is not None and looks[1].floor is not None
+    assert looks[1].floor <= looks[1].usual
+    assert looks[2].usual is None and looks[2].floor is not None  # one node short
