@@ -74,6 +74,7 @@ class DialogueManager:
         self.last_intent = None
         self.last_grounded: str | None = None  # name of the object last grounded
         self.notices: list[str] = []  # said before the next reply (e.g. after a crash)
+        self._stored: tuple | None = None  # (frame, its node ids): the last frame kept
 
     # -- the turn ----------------------------------------------------------------------------
     def handle(self, text: str, speaker: str | None = None, unsure: bool = False) -> list[Reply]:
@@ -359,7 +360,7 @@ class DialogueManager:
         best, runner, g = self._ground(obs, object_id)
         if best is None:
             return self._not_seen(
-                obs, g, whose, obj.name,
+                obs, g, object_id, whose, obj.name,
                 lambda i: self._say_where(obs, object_id, i, -1, whose, obj.name, question),
             )  # fmt: skip
         said = self._say_where(obs, object_id, best, runner, whose, obj.name, question)
@@ -379,12 +380,12 @@ class DialogueManager:
             return [f"Yes — {whose} {name} is {where} (boxed in the picture)."]
         return [f"{whose.capitalize()} {name} is {where} of the table — I've boxed it."]
 
-    def _not_seen(self, obs, g, whose, name, then) -> list[str]:
+    def _not_seen(self, obs, g, object_id, whose, name, then) -> list[str]:
         """Say "I can't see it" — or, where only the check of what the object looks like
         ruled out the grounder's answer (`Grounding.doubted`), or where a proposal looks like
         the object usually does although the grounder said "not here"
         (`Grounding.looks_like`), ask with that one boxed: yes goes on with it
-        (`then(index)`), no is "I can't see it"."""
+        (`then(index)`, the yes kept as a label: `_remember_yes`), no is "I can't see it"."""
         cannot = f"I can't see {whose} {name} on the table."
         i, looks = g.doubted, False
         if i < 0 or g.doubted_confidence < self.agent.config.min_confidence:
@@ -397,7 +398,10 @@ class DialogueManager:
         self.agent.show_image(obs, [(i, "this one?")], f"is this {whose} {name}?")
         c = obs.proposals[i].centroid
         self.state = State.CONFIRMING
-        self.pending = Pending(on_yes=lambda: then(i), on_no=lambda: [f"OK — {cannot}"])
+        self.pending = Pending(
+            on_yes=lambda: self._remember_yes(obs, i, object_id) or then(i),
+            on_no=lambda: [f"OK — {cannot}"],
+        )
         where = place_words(c[0], c[1])
         if looks:
             return [f"I'm not sure I can see {whose} {name} — is it the one {where}?"]
@@ -468,31 +472,55 @@ class DialogueManager:
         best, runner, g = self._ground(obs, object_id)
         if best is None:
             return self._not_seen(
-                obs, g, whose, obj.name,
+                obs, g, object_id, whose, obj.name,
                 lambda i: self._do_fetch(obs, object_id, i, -1, whose, obj.name),
             )  # fmt: skip
         if self._ambiguous(g):
             return self._clarify(obs, object_id, best, runner, whose, obj.name)
         if g.unusual:  # it looks less like the object than it usually does: ask first
             return self._confirm_unusual(
-                obs, best, whose, obj.name,
+                obs, best, object_id, whose, obj.name,
                 lambda: self._do_fetch(obs, object_id, best, runner, whose, obj.name),
             )  # fmt: skip
         return self._do_fetch(obs, object_id, best, runner, whose, obj.name)
 
-    def _confirm_unusual(self, obs, best, whose, name, then) -> list[str]:
+    def _confirm_unusual(self, obs, best, object_id, whose, name, then) -> list[str]:
         """Ask about the best proposal, boxed, before acting on it: it looks less like the
-        object than 90 % of its own pictures on the tables (`Grounding.unusual`)."""
+        object than 90 % of its own pictures on the tables (`Grounding.unusual`). A yes is
+        kept as a label (`_remember_yes`)."""
         self.agent.show_image(obs, [(best, "this one?")], f"is this {whose} {name}?")
         c = obs.proposals[best].centroid
         self.state = State.CONFIRMING
         self.pending = Pending(
-            on_yes=then, on_no=lambda: [f"OK — then I can't see {whose} {name} on the table."]
+            on_yes=lambda: self._remember_yes(obs, best, object_id) or then(),
+            on_no=lambda: [f"OK — then I can't see {whose} {name} on the table."],
         )
         return [
             f"Is this {whose} {name}, the one {place_words(c[0], c[1])}? It looks a little "
             "different from usual."
         ]
+
+    def _remember_yes(self, obs, index: int, object_id: int) -> None:
+        """The person said yes, this boxed one is their object: keep the frame and label that
+        box with it (source `corrected`, what a person said), so the look-alike checks know
+        this appearance at once and the next relearn learns from it. A no is not kept: "not
+        my pills" may well be someone else's. Never in the way of the answer (logged)."""
+        from agent.events import MemoryChanged
+
+        try:
+            ids = self._frame_nodes(obs)
+            self.agent.memory.set_labels([ids[index]], [object_id], "corrected")
+        except Exception:
+            log.warning("could not keep the answer as a label", exc_info=True)
+            return
+        self.agent.bus.publish(MemoryChanged("corrected", object_id, turn=self.agent.turn))
+
+    def _frame_nodes(self, obs) -> list[int]:
+        """The memory's node ids of this frame's proposals, storing the frame the first time
+        (a yes and a later correction of the same answer share one picture)."""
+        if self._stored is None or self._stored[0] is not obs:
+            self._stored = (obs, self.agent.store_fetch_image(obs))
+        return self._stored[1]
 
     def _clarify(self, obs, object_id, best, runner, whose, name) -> list[str]:
         a = self.agent.describe(obs, best, [runner])
@@ -659,7 +687,7 @@ class DialogueManager:
             right = g.best if g.best >= 0 and g.best != last.chosen else None
         if right is None and last.runner_up >= 0:
             right = last.runner_up
-        ids = self.agent.store_fetch_image(obs)
+        ids = self._frame_nodes(obs)
         mem.set_labels([ids[last.chosen]], [None], "corrected")
         msg = f"Sorry! I'll remember that wasn't {whose} {obj.name}."
         if right is not None:

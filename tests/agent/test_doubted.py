@@ -175,3 +175,30 @@ def test_own_looks_knows_the_usual_look_only_from_enough_table_nodes() -> None:
     assert looks[1].usual is not None and looks[1].floor is not None
     assert looks[1].floor <= looks[1].usual
     assert looks[2].usual is None and looks[2].floor is not None  # one node short
+
+
+class LabellingAgent(DoubtingAgent):
+    """Keeps what the dialogue stores: frames (node ids 100, 101, …) and labels."""
+
+    def __init__(self, **kw) -> None:
+        super().__init__(doubted=NOT_HERE, **kw)
+        self.labels: list = []
+        self.frames = 0
+        self.memory.set_labels = lambda ids, labels, source: self.labels.append(
+            (list(ids), list(labels), source)
+        )
+
+    def store_fetch_image(self, obs) -> list[int]:
+        self.frames += 1
+        return [100, 101]
+
+
+def test_a_yes_about_a_boxed_candidate_is_kept_as_a_label_and_a_no_is_not() -> None:
+    agent = LabellingAgent(looks_like=0)
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    dm.handle("where is my wallet?")
+    dm.handle("no")
+    assert agent.labels == [] and agent.frames == 0  # "not mine" may be someone else's
+    dm.handle("where is my wallet?")
+    dm.handle("yes")
+    assert agent.labels == [([100], [1], "corrected")] and agent.frames == 1
