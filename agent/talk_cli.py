@@ -234,7 +234,7 @@ def _mem_rename(args: argparse.Namespace) -> int:
 
     with _open(args) as mem:
         obj, users = _find(mem, args.name)
-        new = _new_name(args.new_name, users[obj.owner])
+        new = _new_name(args.new_name, users[obj.owner], list(users.values()))
         try:
             mem.rename_object(obj.id, new)
         except ValueError as exc:
@@ -243,9 +243,10 @@ def _mem_rename(args: argparse.Namespace) -> int:
     return 0
 
 
-def _new_name(text: str, owner: str) -> str:
+def _new_name(text: str, owner: str, people: list[str]) -> str:
     """A new name as a person writes it: "purse", "my purse" or "Anna's purse" (the owner's
-    own name only: renaming never gives an object to someone else)."""
+    own name only: renaming never gives an object to another of the memory's `people`).
+    "Grandma's ring" stays a name when no Grandma is among them."""
     from skills.errors import PgaError
 
     name = text.strip()
@@ -253,11 +254,13 @@ def _new_name(text: str, owner: str) -> str:
         name = name[3:].strip()
     whose, sep, rest = name.partition("'s ")
     if sep and rest.strip():
-        if whose.strip().lower() != owner.lower():
+        who = whose.strip().lower()
+        if who == owner.lower():
+            name = rest.strip()
+        elif who in {p.lower() for p in people}:
             raise PgaError(
                 f"a rename cannot give {owner}'s object to {whose.strip()}; nothing changed"
             )
-        name = rest.strip()
     return name
 
 

@@ -37,6 +37,11 @@ def test_a_folder_without_a_memory_is_refused_not_created(tmp_path: Path, capsys
     assert not typo.exists()
 
 
+def test_a_name_with_someone_else_s_in_it_is_still_a_name(mem_dir: Path) -> None:
+    assert main(["memory", "--memory", str(mem_dir), "rename", "wallet", "Grandma's purse"]) == 0
+    assert "Grandma's purse" in names(mem_dir)
+
+
 def test_memory_may_come_after_the_command(mem_dir: Path, capsys) -> None:
     assert main(["memory", "list", "--memory", str(mem_dir)]) == 0
     assert "Anna's wallet" in capsys.readouterr().out
@@ -51,7 +56,7 @@ def test_rename_reads_the_new_name_like_a_person_writes_it(mem_dir, typed) -> No
 @pytest.mark.parametrize(
     ("typed", "why"),
     [
-        ("Bob's purse", "cannot give Anna's object to Bob"),
+        ("Sam's purse", "cannot give Anna's object to Sam"),
         ("", "must not be empty"),
         ("   ", "must not be empty"),
         ("x" * 5000, "longer than"),
@@ -59,6 +64,8 @@ def test_rename_reads_the_new_name_like_a_person_writes_it(mem_dir, typed) -> No
     ],
 )
 def test_a_bad_new_name_is_refused_and_changes_nothing(mem_dir, capsys, typed, why) -> None:
+    with Memory.open(mem_dir) as mem:
+        mem.ensure_user("Sam")  # someone else the memory knows
     before = names(mem_dir)
     assert main(["memory", "--memory", str(mem_dir), "rename", "wallet", typed]) == 2
     err = capsys.readouterr().err
