@@ -106,10 +106,12 @@ def own_looks(z: np.ndarray, labels: np.ndarray, sources: np.ndarray) -> dict[in
     """{object id: OwnLook} from the rows of `z` labelled an object from a table picture
     (`OWN_SOURCES`)."""
     labels = np.asarray(labels)
-    table = np.isin(np.asarray(sources, dtype=object), OWN_SOURCES) & (labels >= 0)
+    sources = np.asarray(sources, dtype=object)
+    table = np.isin(sources, OWN_SOURCES) & (labels >= 0)
     out = {}
     for oid in sorted({int(v) for v in labels[table]}):
-        rows = np.asarray(z, dtype=np.float32)[table & (labels == oid)]
+        mine = table & (labels == oid)
+        rows = np.asarray(z, dtype=np.float32)[mine]
         mean = rows.mean(axis=0)
         mean = mean / max(float(np.linalg.norm(mean)), 1e-9)
         floor = usual = None
@@ -117,6 +119,11 @@ def own_looks(z: np.ndarray, labels: np.ndarray, sources: np.ndarray) -> dict[in
             floor = float(np.quantile(rows @ mean, OWN_FLOOR_QUANTILE))
         if len(rows) >= OWN_USUAL_MIN_NODES:
             usual = float(np.quantile(rows @ mean, OWN_USUAL_QUANTILE))
+            taught = rows[sources[mine] == "taught"]
+            if len(taught) and float((taught @ mean).mean()) < usual:
+                # the picture the person showed does not look "usual": the labels found on
+                # the tables are mostly look-alikes, so this is not the object's own look
+                usual = None
         out[oid] = OwnLook(mean.astype(np.float32), floor, len(rows), usual)
     return out
 

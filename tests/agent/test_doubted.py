@@ -202,3 +202,20 @@ def test_a_yes_about_a_boxed_candidate_is_kept_as_a_label_and_a_no_is_not() -> N
     dm.handle("where is my wallet?")
     dm.handle("yes")
     assert agent.labels == [([100], [1], "corrected")] and agent.frames == 1
+
+
+def test_no_usual_look_where_the_taught_picture_itself_is_not_usual() -> None:
+    """Where most of an object's table labels are its look-alikes, their mean is theirs, and
+    the person's own picture of it falls below the bar: then there is no usual look."""
+    from agent.head import OWN_USUAL_MIN_NODES, own_looks
+
+    n = OWN_USUAL_MIN_NODES + 5
+    rng = np.random.default_rng(1)
+    lookalikes = rng.normal([5, 0, 0, 0], 0.3, size=(n, 4)).astype(np.float32)
+    lookalikes /= np.linalg.norm(lookalikes, axis=1, keepdims=True)
+    for taught, has_usual in (([5, 0, 0, 0], True), ([2, 3, 0, 0], False)):
+        z = np.vstack([lookalikes, _unit(taught)[None]])
+        sources = np.array(["propagated"] * n + ["taught"], dtype=object)
+        look = own_looks(z, np.ones(n + 1, int), sources)[1]
+        assert (look.usual is not None) is has_usual
+        assert look.floor is not None  # the floor is kept either way
