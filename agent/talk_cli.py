@@ -77,6 +77,9 @@ def _say(args: argparse.Namespace) -> int:
 
         with Memory.open(memory_path(args.memory)) as mem:  # the grammar hears its names
             transcript = transcribe_wav(args.audio, memory=mem)
+        if not transcript.text:
+            print(f"pga: I heard no speech in {args.audio} — speak up, or type instead.")
+            return 1
         print(f"(heard: {transcript.text!r}, confidence {transcript.confidence:.2f})")
         if not transcript.ok:
             print("pga: I didn't catch that clearly — please say it again.")

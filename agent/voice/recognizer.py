@@ -132,13 +132,30 @@ class Utterance:
         self.cancel()
 
 
+NO_SPEECH_RANGE_DB = 6.0  # a clip whose 30 ms loudness varies less than this holds no speech
+
+
 def speech_span(pcm: np.ndarray) -> np.ndarray:
     """The utterances the endpointer finds in `pcm`, joined (with their pre-roll and tail);
-    all of `pcm` when it finds none (no quiet to learn the noise floor from)."""
+    all of `pcm` when it finds none (no quiet to learn the noise floor from) — or nothing
+    when none is found and the loudness hardly changes (silence, steady noise)."""
     from agent.voice.endpoint import segments
 
     found = list(segments(pcm[i : i + 480] for i in range(0, len(pcm), 480)))
-    return np.concatenate(found) if found else pcm
+    if found:
+        return np.concatenate(found)
+    return pcm if loudness_range_db(pcm) >= NO_SPEECH_RANGE_DB else pcm[:0]
+
+
+def loudness_range_db(pcm: np.ndarray, frame: int = 480) -> float:
+    """How much the loudness of 30 ms frames varies (95th minus 10th percentile, dB): speech
+    goes from syllables to gaps and stops (tens of dB), silence and steady noise hardly move."""
+    n = len(pcm) // frame * frame
+    if n == 0:
+        return 0.0
+    x = np.asarray(pcm[:n], dtype=np.float64).reshape(-1, frame)
+    db = 10.0 * np.log10((x**2).mean(axis=1) + 1.0)
+    return float(np.percentile(db, 95) - np.percentile(db, 10))
 
 
 def _hypothesis(decoder) -> str:

@@ -418,3 +418,10 @@ def test_no_microphone_says_type_instead(monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "sounddevice", _SD)
     with pytest.raises(listen_mod.NoMicrophone, match="type instead"):
         listen_mod.open_microphone()
+
+
+def test_silence_and_steady_noise_are_heard_as_nothing(recognizer) -> None:
+    noise = np.random.default_rng(3).normal(0, 300, SAMPLE_RATE).astype(np.int16)
+    for audio in (np.zeros(SAMPLE_RATE, np.int16), noise):
+        t = recognizer.transcribe(audio)
+        assert t.text == "" and not t.ok  # not "no", which a question could take as an answer
