@@ -27,6 +27,8 @@ from agent.phrases import HELP, owner_phrase, place_words, teach_summary
 
 log = logging.getLogger(__name__)
 
+ASK_LABEL = "this one?"  # the box of a candidate the agent asks "is it this one?" about
+
 BACKGROUND_WAIT_S = 120.0  # [s] a turn waits this long for background re-learning to finish
 # what a command heard unsurely (`handle(unsure=True)`) is confirmed for first: it would move
 # the arm or change the memory
@@ -395,14 +397,7 @@ class DialogueManager:
         if i < 0:
             self.agent.show_image(obs, [], f"no {name} here")
             return [cannot]
-        self.agent.show_image(obs, [(i, "this one?")], f"is this {whose} {name}?")
-        c = obs.proposals[i].centroid
-        self.state = State.CONFIRMING
-        self.pending = Pending(
-            on_yes=lambda: self._remember_yes(obs, i, object_id) or then(i),
-            on_no=lambda: [f"OK — {cannot}"],
-        )
-        where = place_words(c[0], c[1])
+        where = self._ask_about(obs, i, object_id, whose, name, lambda: then(i), f"OK — {cannot}")
         if looks:
             return [f"I'm not sure I can see {whose} {name} — is it the one {where}?"]
         return [
@@ -488,17 +483,22 @@ class DialogueManager:
         """Ask about the best proposal, boxed, before acting on it: it looks less like the
         object than 90 % of its own pictures on the tables (`Grounding.unusual`). A yes is
         kept as a label (`_remember_yes`)."""
-        self.agent.show_image(obs, [(best, "this one?")], f"is this {whose} {name}?")
-        c = obs.proposals[best].centroid
+        no = f"OK — then I can't see {whose} {name} on the table."
+        where = self._ask_about(obs, best, object_id, whose, name, then, no)
+        return [f"Is this {whose} {name}, the one {where}? It looks a little different from usual."]
+
+    def _ask_about(self, obs, index, object_id, whose, name, then, no: str) -> str:
+        """Box proposal `index` (labelled ASK_LABEL) and wait for yes or no about it: yes is
+        kept as a label (`_remember_yes`) and goes on with `then()`, no says `no`. Returns
+        where on the table it is, for the question."""
+        self.agent.show_image(obs, [(index, ASK_LABEL)], f"is this {whose} {name}?")
         self.state = State.CONFIRMING
         self.pending = Pending(
-            on_yes=lambda: self._remember_yes(obs, best, object_id) or then(),
-            on_no=lambda: [f"OK — then I can't see {whose} {name} on the table."],
+            on_yes=lambda: self._remember_yes(obs, index, object_id) or then(),
+            on_no=lambda: [no],
         )
-        return [
-            f"Is this {whose} {name}, the one {place_words(c[0], c[1])}? It looks a little "
-            "different from usual."
-        ]
+        c = obs.proposals[index].centroid
+        return place_words(c[0], c[1])
 
     def _remember_yes(self, obs, index: int, object_id: int) -> None:
         """The person said yes, this boxed one is their object: keep the frame and label that

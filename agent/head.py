@@ -114,13 +114,14 @@ def own_looks(z: np.ndarray, labels: np.ndarray, sources: np.ndarray) -> dict[in
         rows = np.asarray(z, dtype=np.float32)[mine]
         mean = rows.mean(axis=0)
         mean = mean / max(float(np.linalg.norm(mean)), 1e-9)
+        sims = rows @ mean
         floor = usual = None
         if len(rows) >= OWN_MIN_NODES:
-            floor = float(np.quantile(rows @ mean, OWN_FLOOR_QUANTILE))
+            floor = float(np.quantile(sims, OWN_FLOOR_QUANTILE))
         if len(rows) >= OWN_USUAL_MIN_NODES:
-            usual = float(np.quantile(rows @ mean, OWN_USUAL_QUANTILE))
-            taught = rows[sources[mine] == "taught"]
-            if len(taught) and float((taught @ mean).mean()) < usual:
+            usual = float(np.quantile(sims, OWN_USUAL_QUANTILE))
+            taught = sims[sources[mine] == "taught"]
+            if len(taught) and float(taught.mean()) < usual:
                 # the picture the person showed does not look "usual": the labels found on
                 # the tables are mostly look-alikes, so this is not the object's own look
                 usual = None

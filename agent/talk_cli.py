@@ -151,10 +151,10 @@ def _find(mem, name: str):
     """`Alex's wallet`, `wallet` (unique) -> the object record, or a clear error."""
     from skills.errors import PgaError
 
-    owner, _, rest = name.partition("'s ")
+    owner, rest = _whose(name)
     objects = mem.list_objects()
     users = {u.id: u.name for u in mem.list_users()}
-    if rest:
+    if owner is not None:
         hits = [
             o
             for o in objects
@@ -255,8 +255,8 @@ def _new_name(text: str, owner: str, people: list[str]) -> str:
     name = text.strip()
     if name.lower().startswith("my "):
         name = name[3:].strip()
-    whose, sep, rest = name.partition("'s ")
-    if sep and rest.strip():
+    whose, rest = _whose(name)
+    if whose is not None and rest.strip():
         who = whose.strip().lower()
         if who == owner.lower():
             name = rest.strip()
@@ -265,6 +265,12 @@ def _new_name(text: str, owner: str, people: list[str]) -> str:
                 f"a rename cannot give {owner}'s object to {whose.strip()}; nothing changed"
             )
     return name
+
+
+def _whose(text: str) -> tuple[str | None, str]:
+    """("Anna", "wallet") for "Anna's wallet"; (None, text) where no owner is written."""
+    owner, _, rest = text.partition("'s ")
+    return (owner, rest) if rest else (None, text)
 
 
 def _mem_export(args: argparse.Namespace) -> int:

@@ -71,11 +71,11 @@ def timed_turn(svc, utterance: str, timeout: float = 30.0) -> tuple[list, float 
 def asked_about(svc, replies: list, shown: list):
     """The pixel box of the one candidate the agent's last reply asks a yes/no question about
     ("is it this one?"), or None: no question, or another kind ("which one?")."""
-    from agent.dialogue import State
+    from agent.dialogue import ASK_LABEL, State
 
     if not replies or not replies[-1].asks or svc.dialogue.state != State.CONFIRMING:
         return None
-    boxed = [e.boxes for e in shown if len(e.boxes) == 1 and e.boxes[0][1] == "this one?"]
+    boxed = [e.boxes for e in shown if len(e.boxes) == 1 and e.boxes[0][1] == ASK_LABEL]
     return boxed[-1][0][0] if boxed else None
 
 
