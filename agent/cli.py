@@ -105,11 +105,12 @@ def build_parser() -> argparse.ArgumentParser:
     snap.add_argument("--noise", action="store_true", help="D435-like depth noise")
     snap.set_defaults(func=_sim_snapshot)
 
-    from agent import learn_cli, remote_cli, robot_cli, talk_cli
+    from agent import learn_cli, remote_cli, robot_cli, talk_cli, voice_cli
 
     robot_cli.add_parser(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
     learn_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
     talk_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
+    voice_cli.add_parsers(sub)
     remote_cli.add_parsers(sub, DEFAULT_ENDPOINT, DEFAULT_ROBOT)
     from tui import cli as tui_cli
 

@@ -113,12 +113,7 @@ class AgentService:
         self.start()
 
     def _default_speaker(self) -> str:
-        try:
-            from world.household import load_household  # sim households only
-
-            return load_household(self.cfg.household).default_speaker
-        except Exception:  # noqa: BLE001 - a real home has no household file
-            return "Alex"
+        return household_speaker(self.cfg.household)
 
     def _recover_interrupted_teaches(self) -> None:
         """A teach cut off by a crash is rolled back; the person is told once."""
@@ -210,3 +205,14 @@ class AgentService:
         finally:
             dm.background = None
             dm._lock.release()
+
+
+def household_speaker(household: str) -> str:
+    """Who speaks when nobody said: the sim household's default speaker ("Alex" in a home
+    without a household file)."""
+    try:
+        from world.household import load_household  # sim households only
+
+        return load_household(household).default_speaker
+    except Exception:  # noqa: BLE001 - a real home has no household file
+        return "Alex"

@@ -72,11 +72,14 @@ def _say(args: argparse.Namespace) -> int:
 
     text, unsure = args.text, False
     if args.audio:
+        from agent.service import household_speaker
         from agent.voice import transcribe_wav
         from memory import Memory
 
+        speaker = args.user or household_speaker(args.household)
         with Memory.open(memory_path(args.memory)) as mem:  # the grammar hears its names
-            transcript = transcribe_wav(args.audio, memory=mem)
+            # and the speaker's voice profile, when they have one (`pga voice enrol`)
+            transcript = transcribe_wav(args.audio, memory=mem, speaker=speaker)
         if not transcript.text:
             print(f"pga: I heard no speech in {args.audio} — speak up, or type instead.")
             return 1

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -78,6 +79,10 @@ CALIBRATION_OFF_TOPIC = (
     "dinner is ready", "i don't feel like cooking", "what a beautiful morning",
 )  # fmt: skip
 MAX_OFF_TOPIC_ACTED = 0.05  # the centre: the lowest at which at most this share is acted on
+# Enrolled: each voice reads `agent.voice.adapt.enrolment_prompts` (its own prompt seed, not a
+# benchmark or calibration seed) once, clean, at a random speed, and its utterances are then
+# decoded with its adaptation (`RecognizerConfig.mllr`) — `pga voice enrol` for that person.
+ENROLMENT_SEED = 3
 
 
 class _FlatEncoder:
@@ -176,6 +181,39 @@ def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generat
     return list(listen(chunks, rec))
 
 
+def enrol_voices(objects: list[Any], owners: list[str], folder: str) -> dict[str, str]:
+    """Each of `VOICES` enrolled as `pga voice enrol` would: {voice: MLLR file in `folder`}."""
+    from pathlib import Path
+
+    from agent.voice import synthesize
+    from agent.voice.adapt import adapt
+    from agent.voice.audio import pad
+
+    out: dict[str, str] = {}
+    rng = np.random.default_rng(ENROLMENT_SEED)
+    for i, voice in enumerate(VOICES):
+        recordings = []
+        for text in enrolment_prompts_for(objects, owners, ENROLMENT_SEED + i):
+            x = pad(synthesize(text, voice, int(rng.integers(SPEEDS[0], SPEEDS[1] + 1))),
+                    PAD_BEFORE_S, PAD_AFTER_S)  # fmt: skip
+            x = np.clip(x.astype(np.float64) + rng.normal(0.0, 2.0, x.size), -32768, 32767)
+            recordings.append((text, x.astype(np.int16)))
+        adaptation = adapt(recordings)
+        path = Path(folder) / f"{voice.replace('+', '_')}.mllr"
+        path.write_text(adaptation.mllr)
+        out[voice] = str(path)
+        s = adaptation.summary()
+        print(f"  enrolled {voice}: {s['recordings']} recordings, fit {s['fit_before']} -> "
+              f"{s['fit_after']}")  # fmt: skip
+    return out
+
+
+def enrolment_prompts_for(objects: list[Any], owners: list[str], seed: int) -> list[str]:
+    from agent.voice.adapt import enrolment_prompts
+
+    return enrolment_prompts(objects, owners, SPEAKER, seed=seed)
+
+
 def centre_for(
     off_topic: Sequence[float], share: float = MAX_OFF_TOPIC_ACTED, unscored: int = 0
 ) -> float:
@@ -192,6 +230,8 @@ def calibrate() -> int:
     clean and at 10 dB SNR, and print for plain and denoised utterances the centre
     (`centre_for`) and how many commands it trusts right and wrong, beside the configured
     centre's. Reproduces the comment of `RecognizerConfig.score_centre`."""
+    from dataclasses import replace
+
     from agent.voice import Recognizer, RecognizerConfig, synthesize
 
     objects, owners = vocabulary()
@@ -205,14 +245,36 @@ def calibrate() -> int:
         for i, text in enumerate(CALIBRATION_OFF_TOPIC * 2)
     ]
     rng = np.random.default_rng(CALIBRATION_SEED + 1)
-    # denoised, off, right, score, alignment features, heard the same when decoded again
-    rows: list[tuple[bool, bool, bool, float | None, tuple[float, ...] | None, bool]] = []
-    for i, (text, voice, speed, off) in enumerate(spoken):
-        audio = synthesize(text, voice, speed)
+    audio = [synthesize(text, voice, speed) for text, voice, speed, _off in spoken]
+    rows = _calibration_rows(rec, spoken, audio, ("clean", "noisy"), rng, objects, owners)
+    for denoised, configured in ((False, cfg.score_centre), (True, cfg.denoised_score_centre)):
+        _print_centre([r for r in rows if r[0] == denoised],
+                      "denoised" if denoised else "plain", configured)  # fmt: skip
+    # enrolled: each voice's utterances with its adaptation; clean only, since denoised speech
+    # is decoded with the model as shipped (the rows above)
+    with tempfile.TemporaryDirectory(prefix="pga-enrol-") as tmp:
+        adapted: list[tuple] = []
+        for voice, path in enrol_voices(objects, owners, tmp).items():
+            mine = [i for i, item in enumerate(spoken) if item[1] == voice]
+            arec = Recognizer(objects, owners, replace(cfg, mllr=path))
+            adapted += _calibration_rows(arec, [spoken[i] for i in mine], [audio[i] for i in mine],
+                                         ("clean",), rng, objects, owners)  # fmt: skip
+    _print_centre([r for r in adapted if not r[0]], "adapted", cfg.adapted_score_centre)
+    print_trust_model([r for r in rows if r[0]], cfg.denoised_trust)
+    return 0
+
+
+def _calibration_rows(rec: Any, spoken: Sequence[tuple], audio: Sequence[np.ndarray],
+                      conds: Sequence[str], rng: np.random.Generator, objects: list[Any],
+                      owners: list[str]) -> list[tuple]:  # fmt: skip
+    """(denoised, off-topic, right, score, alignment features, heard the same when decoded
+    again) of each spoken (text, voice, speed, off-topic) item in each condition."""
+    rows: list[tuple] = []
+    for i, ((text, _voice, _speed, off), clip) in enumerate(zip(spoken, audio, strict=True)):
         want = None if off else intent_key(text, objects, owners)
-        for cond in ("clean", "noisy"):
-            std = snr_noise_std(audio) if cond == "noisy" else 0.0
-            heard = stream(audio, rec, std, rng)
+        for cond in conds:
+            std = snr_noise_std(clip) if cond == "noisy" else 0.0
+            heard = stream(clip, rec, std, rng)
             scored = [t for t in heard if t.score is not None] or heard
             if not scored:  # nothing heard at all: never acted on
                 rows.append((False, off, False, None, None, True))
@@ -221,23 +283,25 @@ def calibrate() -> int:
             right = not off and t.in_grammar and intent_key(t.text, objects, owners) == want
             rows.append((t.denoised, off, right, t.score, t.features, t.rechecked is not False))
         progress(i + 1, len(spoken), "utterances")
-    for denoised, configured in ((False, cfg.score_centre), (True, cfg.denoised_score_centre)):
-        rs = [r for r in rows if r[0] == denoised]
-        off_scores = [r[3] for r in rs if r[1] and r[3] is not None]
-        n_off = sum(r[1] for r in rs)
-        centre = centre_for(off_scores, unscored=n_off - len(off_scores))
-        cmds = [r for r in rs if not r[1]]
-        for name, c in (("calibrated", centre), ("configured", configured)):
-            trusted = [r for r in cmds if r[3] is not None and r[3] >= c]
-            acted = sum(x >= c for x in off_scores)
-            print(
-                f"{'denoised' if denoised else 'plain':>8} {name}: centre {c:.4f}: "
-                f"{len(cmds)} commands, trusted right {sum(r[2] for r in trusted)}, "
-                f"trusted wrong {sum(not r[2] for r in trusted)}; "
-                f"off-topic acted on {acted} of {n_off}"
-            )
-    print_trust_model([r for r in rows if r[0]], cfg.denoised_trust)
-    return 0
+    return rows
+
+
+def _print_centre(rs: list[tuple], what: str, configured: float) -> None:
+    """The calibrated centre of these rows (`centre_for`) beside the configured one: what
+    each trusts."""
+    off_scores = [r[3] for r in rs if r[1] and r[3] is not None]
+    n_off = sum(r[1] for r in rs)
+    centre = centre_for(off_scores, unscored=n_off - len(off_scores))
+    cmds = [r for r in rs if not r[1]]
+    for name, c in (("calibrated", centre), ("configured", configured)):
+        trusted = [r for r in cmds if r[3] is not None and r[3] >= c]
+        acted = sum(x >= c for x in off_scores)
+        print(
+            f"{what:>8} {name}: centre {c:.4f}: "
+            f"{len(cmds)} commands, trusted right {sum(r[2] for r in trusted)}, "
+            f"trusted wrong {sum(not r[2] for r in trusted)}; "
+            f"off-topic acted on {acted} of {n_off}"
+        )
 
 
 def print_trust_model(rows: list, configured: Any) -> None:
@@ -279,35 +343,21 @@ def print_trust_model(rows: list, configured: Any) -> None:
     )
 
 
-def main(argv: Sequence[str]) -> int:
-    parser = argparse.ArgumentParser(prog="pga bench voice", description=__doc__)
-    parser.add_argument("--utterances", type=int, default=320)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--no-write", action="store_true", help="print only (for tuning)")
-    parser.add_argument(
-        "--calibrate", action="store_true",
-        help="print the trust score centres the held-out utterances give (writes nothing)",
-    )  # fmt: skip
-    args = parser.parse_args(argv)
-    if args.calibrate:
-        return calibrate()
-
+def _decode_rows(
+    cases: Sequence[Case],
+    recognizer_for: Any,
+    rng: np.random.Generator,
+    objects: list[Any],
+    owners: list[str],
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Each case decoded clean and noisy with `recognizer_for(voice)`, and the off-topic
+    phrases: (rows, out-of-grammar rows)."""
     from agent.dialogue import CONFIRM_HEARD
-    from agent.voice import Recognizer, RecognizerConfig, synthesize
+    from agent.voice import synthesize
 
-    objects, owners = vocabulary()
-    t0 = time.perf_counter()
-    # The general-LM pass only makes the text shown for a rejected utterance; it changes no
-    # decision, so it is off here (it would add about 0.3 s to rejected utterances only).
-    rec = Recognizer(objects, owners, RecognizerConfig(fallback_lm=False))
-    build_s = time.perf_counter() - t0
-    missing = [w for w in ("djokovic", "ottolenghi", "nivea") if w not in rec.added_words]
-    if missing:
-        raise SystemExit(f"expected {missing} to be missing from the dictionary")
-    cases = make_cases(args.utterances, objects, owners, args.seed)
-    rng = np.random.default_rng(args.seed + 1)
     rows: list[dict[str, Any]] = []
     for case in cases:
+        rec = recognizer_for(case.voice)
         audio = synthesize(case.text, case.voice, case.speed)
         want = intent_key(case.text, objects, owners)
         for cond in ("clean", "noisy"):
@@ -343,38 +393,104 @@ def main(argv: Sequence[str]) -> int:
         audio = synthesize(text, voice, 160)
         for cond in ("clean", "noisy"):
             std = snr_noise_std(audio) if cond == "noisy" else 0.0
-            heard = stream(audio, rec, std, rng)
+            heard = stream(audio, recognizer_for(voice), std, rng)
             acted = [t.text for t in heard if t.ok]
             oog.append({"cond": cond, "text": text, "voice": voice, "acted_on": acted})
+    return rows, oog
 
-    metrics: dict[str, float] = {"utterances": len(cases), "voices": len(set(VOICES))}
+
+def _metrics(rows: list[dict[str, Any]], oog: list[dict[str, Any]], suffix: str = "") -> dict:
+    metrics: dict[str, float] = {}
     for cond in ("clean", "noisy"):
         rs = [r for r in rows if r["cond"] == cond]
-        metrics[f"command_accuracy_{cond}"] = round(sum(r["right"] for r in rs) / len(rs), 4)
+        key = f"{cond}{suffix}"
+        metrics[f"command_accuracy_{key}"] = round(sum(r["right"] for r in rs) / len(rs), 4)
         wrong = sum(r["ok"] and not r["right"] for r in rs)
-        metrics[f"wrong_action_rate_{cond}"] = round(wrong / len(rs), 4)
-        metrics[f"asked_again_rate_{cond}"] = round(sum(not r["ok"] for r in rs) / len(rs), 4)
-        metrics[f"confirmed_first_rate_{cond}"] = round(sum(r["confirm"] for r in rs) / len(rs), 4)
+        metrics[f"wrong_action_rate_{key}"] = round(wrong / len(rs), 4)
+        metrics[f"asked_again_rate_{key}"] = round(sum(not r["ok"] for r in rs) / len(rs), 4)
+        metrics[f"confirmed_first_rate_{key}"] = round(sum(r["confirm"] for r in rs) / len(rs), 4)
         unasked = sum(r["acts"] and not r["right"] and not r["confirm"] for r in rs)
-        metrics[f"wrong_act_unconfirmed_rate_{cond}"] = round(unasked / len(rs), 4)
-    for kind in ("teach", "inspect", "fetch"):
-        rs = [r for r in rows if r["kind"] == kind]
-        metrics[f"accuracy_{kind}"] = round(sum(r["right"] for r in rs) / max(1, len(rs)), 4)
-    oov = [r for r in rows if any(w in r["text"] for w in ("djokovic", "ottolenghi", "nivea"))]
-    metrics["accuracy_not_in_dictionary"] = round(
-        sum(r["right"] for r in oov) / max(1, len(oov)), 4
+        metrics[f"wrong_act_unconfirmed_rate_{key}"] = round(unasked / len(rs), 4)
+    if not suffix:
+        for kind in ("teach", "inspect", "fetch"):
+            rs = [r for r in rows if r["kind"] == kind]
+            metrics[f"accuracy_{kind}"] = round(sum(r["right"] for r in rs) / max(1, len(rs)), 4)
+        oov = [r for r in rows if any(w in r["text"] for w in ("djokovic", "ottolenghi", "nivea"))]
+        metrics["accuracy_not_in_dictionary"] = round(
+            sum(r["right"] for r in oov) / max(1, len(oov)), 4
+        )
+        lat = [r["decode_ms"] for r in rows if r["decode_ms"] is not None]
+        metrics["decode_latency_ms_median"] = round(statistics.median(lat), 2)
+        metrics["decode_latency_ms_p90"] = round(float(np.percentile(lat, 90)), 2)
+        metrics["decode_latency_ms_max"] = round(max(lat), 2)
+    rejected = sum(not r["acted_on"] for r in oog) / len(oog)
+    metrics[f"out_of_grammar_rejected{suffix}"] = round(rejected, 4)
+    return metrics
+
+
+def main(argv: Sequence[str]) -> int:
+    parser = argparse.ArgumentParser(prog="pga bench voice", description=__doc__)
+    parser.add_argument("--utterances", type=int, default=320)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-write", action="store_true", help="print only (for tuning)")
+    parser.add_argument(
+        "--calibrate", action="store_true",
+        help="print the trust score centres the held-out utterances give (writes nothing)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--no-enrol", action="store_true", help="skip the enrolled rows (each voice adapted)"
     )
-    lat = [r["decode_ms"] for r in rows if r["decode_ms"] is not None]
-    metrics["decode_latency_ms_median"] = round(statistics.median(lat), 2)
-    metrics["decode_latency_ms_p90"] = round(float(np.percentile(lat, 90)), 2)
-    metrics["decode_latency_ms_max"] = round(max(lat), 2)
-    metrics["out_of_grammar_rejected"] = round(sum(not r["acted_on"] for r in oog) / len(oog), 4)
+    args = parser.parse_args(argv)
+    if args.calibrate:
+        return calibrate()
+
+    from dataclasses import replace
+
+    from agent.voice import Recognizer, RecognizerConfig
+
+    objects, owners = vocabulary()
+    t0 = time.perf_counter()
+    # The general-LM pass only makes the text shown for a rejected utterance; it changes no
+    # decision, so it is off here (it would add about 0.3 s to rejected utterances only).
+    cfg = RecognizerConfig(fallback_lm=False)
+    rec = Recognizer(objects, owners, cfg)
+    build_s = time.perf_counter() - t0
+    missing = [w for w in ("djokovic", "ottolenghi", "nivea") if w not in rec.added_words]
+    if missing:
+        raise SystemExit(f"expected {missing} to be missing from the dictionary")
+    cases = make_cases(args.utterances, objects, owners, args.seed)
+    rng = np.random.default_rng(args.seed + 1)
+    rows, oog = _decode_rows(cases, lambda _voice: rec, rng, objects, owners)
+    metrics: dict[str, float] = {"utterances": len(cases), "voices": len(set(VOICES))}
+    metrics.update(_metrics(rows, oog))
     metrics["grammar_build_s"] = round(build_s, 3)
+    enrolled_rows: list[dict[str, Any]] = []
+    if not args.no_enrol:
+        # the same utterances (the same noise), each voice heard with its own adaptation
+        with tempfile.TemporaryDirectory(prefix="pga-enrol-") as tmp:
+            t0 = time.perf_counter()
+            profiles = enrol_voices(objects, owners, tmp)
+            metrics["enrolment_s_per_voice"] = round((time.perf_counter() - t0) / len(VOICES), 2)
+            recs = {
+                v: Recognizer(objects, owners, replace(cfg, mllr=p)) for v, p in profiles.items()
+            }
+            enrolled_rows, enrolled_oog = _decode_rows(
+                cases, recs.__getitem__, np.random.default_rng(args.seed + 1), objects, owners
+            )
+        metrics.update(_metrics(enrolled_rows, enrolled_oog, "_enrolled"))
+        prompts = {
+            t for i in range(len(VOICES))
+            for t in enrolment_prompts_for(objects, owners, ENROLMENT_SEED + i)
+        }  # fmt: skip
+        metrics["utterances_also_enrolment_prompts"] = sum(c.text in prompts for c in cases)
     targets = {
         "command_accuracy_clean": results.Target(">=", 0.95),
         "command_accuracy_noisy": results.Target(">=", 0.85),
         "decode_latency_ms_p90": results.Target("<=", 300.0),
     }
+    if enrolled_rows:
+        targets["command_accuracy_clean_enrolled"] = results.Target(">=", 0.95)
+        targets["command_accuracy_noisy_enrolled"] = results.Target(">=", 0.85)
     misses = [r for r in rows if not r["right"]]
     for k, v in metrics.items():
         print(f"{k:>32}: {v}")
@@ -398,8 +514,12 @@ def main(argv: Sequence[str]) -> int:
         "Latency: last chunk fed (the end of the endpointer's "
         "450 ms quiet tail) -> final hypothesis; the utterance is decoded whole then. "
         "Out-of-grammar: share of "
-        f"{len(oog)} off-topic utterances not acted on. Synthetic speech is far easier than "
-        "real voices: these numbers are an upper bound for a person at a microphone."
+        f"{len(oog)} off-topic utterances not acted on. *_enrolled*: the same utterances with "
+        "each voice enrolled first (`pga voice enrol`: the 20 prompts of "
+        "`agent.voice.adapt.enrolment_prompts`, its own prompt seed, read once clean) and heard "
+        "with its adaptation; denoised speech is heard with the model as shipped. Synthetic "
+        "speech is far easier than real voices: these numbers are an upper bound for a person "
+        "at a microphone."
     )
     res = results.BenchResult(
         "voice",
@@ -407,7 +527,11 @@ def main(argv: Sequence[str]) -> int:
         metrics,
         targets,
         notes=notes,
-        details={"misses": misses, "out_of_grammar": oog},
+        details={
+            "misses": misses,
+            "out_of_grammar": oog,
+            "misses_enrolled": [r for r in enrolled_rows if not r["right"]],
+        },
     )
     path = results.write(res, command_line("voice", argv))
     print(f"wrote {path}")

@@ -74,6 +74,7 @@ _EXPORTS = {
             "ObjectStats",
             "TeachSession",
             "UserRecord",
+            "VoiceProfileRecord",
         ),
         "memory.records",
     ),
@@ -102,6 +103,7 @@ __all__ = [
     "TeachStateError",
     "UnknownRecordError",
     "UserRecord",
+    "VoiceProfileRecord",
     "default_memory_dir",
 ]
 

@@ -51,8 +51,15 @@ def _images_of(kind: str) -> str:
 
 
 def referenced_blobs(conn: sqlite3.Connection) -> list[tuple[str, int, str]]:
-    """(what, row id, relative path) of every file the database refers to."""
-    return [(str(r[0]), int(r[1]), str(r[2])) for r in conn.execute(_REFERENCES)]
+    """(what, row id, relative path) of every file the database refers to (of a database of
+    an older schema too: a backup being restored)."""
+    sql = _REFERENCES
+    has_voices = conn.execute(
+        "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'voice_profiles'"
+    ).fetchone()
+    if has_voices:
+        sql += " UNION ALL SELECT 'voice profile', user, path FROM voice_profiles"
+    return [(str(r[0]), int(r[1]), str(r[2])) for r in conn.execute(sql)]
 
 
 def _fsync_file(path: Path) -> None:

@@ -39,6 +39,16 @@ class UserRecord:
 
 
 @dataclass(frozen=True)
+class VoiceProfileRecord:
+    """A user's speaker adaptation (``memory.voices``): ``path`` is relative to the memory."""
+
+    user_id: int
+    path: str
+    created: float
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
 class ObjectRecord:
     """A personal object: ``name`` is its personal indicator ("my sleeping pills")."""
 

@@ -149,9 +149,21 @@ _V2 = (
     " WHERE aligned_to IS NOT NULL",
 )
 
+# v3: a user's voice profile — the speech recogniser's adaptation to their voice
+# (`memory.voices`, `pga voice enrol`), a file kept as a blob.
+_V3 = (
+    """CREATE TABLE voice_profiles (
+        user    INTEGER PRIMARY KEY REFERENCES users(id) ON DELETE CASCADE,
+        path    TEXT NOT NULL UNIQUE,
+        created REAL NOT NULL,
+        info    TEXT NOT NULL DEFAULT '{}' CHECK (json_valid(info))
+    )""",
+)
+
 MIGRATIONS: tuple[Migration, ...] = (
     Migration(1, "initial schema: users, objects, images, nodes, models, teach journal", _V1),
     Migration(2, "aligned embedding files (a second encoder's vectors of the same nodes)", _V2),
+    Migration(3, "voice profiles (a user's speaker adaptation of the recogniser)", _V3),
 )
 
 

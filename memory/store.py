@@ -21,14 +21,16 @@ from memory.models import ModelsMixin
 from memory.paths import DB_NAME, resolve_memory_dir
 from memory.schema import MIGRATIONS, Migration, check_migrations
 from memory.teach import TeachMixin
+from memory.voices import VoicesMixin
 
 log = logging.getLogger(__name__)
 
 PathLike = str | os.PathLike[str]
 
 
-class Memory(TeachMixin, ImagesMixin, NodesMixin, ModelsMixin, MaintenanceMixin):
-    """Users, personal objects, images, object nodes, models and the teach journal.
+class Memory(TeachMixin, ImagesMixin, NodesMixin, ModelsMixin, VoicesMixin, MaintenanceMixin):
+    """Users, personal objects, images, object nodes, models, voice profiles and the teach
+    journal.
 
     Open with :meth:`open` (a context manager); every change is one transaction, and
     :meth:`transaction` groups several. Safe to share between threads of one process (calls

@@ -93,16 +93,27 @@ class PushToTalk:
         """The words in `audio` ("" when the recogniser was not sure)."""
         return self.hear(audio, objects)[0]
 
-    def hear(self, audio: np.ndarray, objects: Sequence[Any] = ()) -> tuple[str, bool]:
+    def hear(
+        self,
+        audio: np.ndarray,
+        objects: Sequence[Any] = (),
+        memory: Any = None,
+        speaker: str | None = None,
+    ) -> tuple[str, bool]:
         """(the words in `audio`, "" when the recogniser was not sure; whether an action
-        in them should be confirmed first: `agent.voice.Transcript.unsure`)."""
+        in them should be confirmed first: `agent.voice.Transcript.unsure`). With a memory
+        and a speaker, that person's voice profile is used, if they have one."""
         voice = self._voice
         fn = getattr(voice, "transcribe", None)
         if fn is not None:
             kwargs: dict[str, Any] = {}
             if _accepts(fn, "sample_rate"):
                 kwargs["sample_rate"] = SAMPLE_RATE
-            if objects and _accepts(fn, "objects"):
+            if memory is not None and _accepts(fn, "memory"):
+                kwargs["memory"] = memory  # the grammar from it, and the speaker's profile
+                if speaker and _accepts(fn, "speaker"):
+                    kwargs["speaker"] = speaker
+            elif objects and _accepts(fn, "objects"):
                 kwargs["objects"] = list(objects)
             return _heard_of(fn(audio, **kwargs))
         with tempfile.TemporaryDirectory(prefix="pga-talk-") as tmp:

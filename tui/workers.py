@@ -126,7 +126,9 @@ class ChatWorkers(App[int]):
             audio = ptt.record(stop)
             agent = self.service.agent
             objects = agent.known_objects() if agent is not None else []
-            self.post_message(Heard(*ptt.hear(audio, objects)))
+            memory = getattr(agent, "memory", None)
+            speaker = getattr(getattr(self.service, "dialogue", None), "speaker", None)
+            self.post_message(Heard(*ptt.hear(audio, objects, memory, speaker)))
         except VoiceUnavailable as exc:
             self.post_message(Notice(str(exc), "error"))
         except Exception as exc:

@@ -80,9 +80,9 @@ class _Utterance:
     received: float = field(default_factory=time.monotonic)
 
 
-def transcribe_with_voice(wav: bytes, memory: Any = None) -> Any:
+def transcribe_with_voice(wav: bytes, memory: Any = None, speaker: str | None = None) -> Any:
     """Speech to text with `agent.voice.transcribe_wav`, where it is installed (its grammar
-    built from `memory`'s names when given)."""
+    built from `memory`'s names when given, with `speaker`'s voice profile if they have one)."""
     try:
         from agent.voice import transcribe_wav
     except ImportError:
@@ -92,7 +92,7 @@ def transcribe_with_voice(wav: bytes, memory: Any = None) -> Any:
     with tempfile.NamedTemporaryFile(suffix=".wav") as f:
         f.write(wav)
         f.flush()
-        return transcribe_wav(f.name, memory=memory)
+        return transcribe_wav(f.name, memory=memory, speaker=speaker)
 
 
 class RemoteServer:
@@ -104,9 +104,12 @@ class RemoteServer:
         self.agent = agent
         self.cfg = cfg
         self.keys = RemoteKeys(cfg.robot)
-        self.transcribe = transcribe or (
-            lambda wav: transcribe_with_voice(wav, getattr(agent, "memory", None))
-        )
+        self.transcribe = transcribe
+        self._own_transcriber = transcribe is None
+        if transcribe is None:
+            self.transcribe = lambda wav, speaker=None: transcribe_with_voice(
+                wav, getattr(agent, "memory", None), speaker
+            )
         self.session: Any = None
         self.counters = {
             "answered": 0,
@@ -259,13 +262,20 @@ class RemoteServer:
                 self._busy.clear()
                 item.query.drop()
 
+    def _transcribe(self, wav: bytes, user: str | None) -> Any:
+        """The WAV's words; the built-in transcriber hears them with the user's voice profile."""
+        assert self.transcribe is not None
+        if self._own_transcriber:
+            return self.transcribe(wav, user)  # type: ignore[call-arg]
+        return self.transcribe(wav)
+
     def _answer(self, item: _Utterance) -> None:
         req, user = item.request, item.user
         extra: dict[str, Any] = {}
         try:
             text = req.text
             if req.wav is not None:
-                heard = self.transcribe(req.wav)
+                heard = self._transcribe(req.wav, user)
                 extra["heard"] = getattr(heard, "text", "")
                 if not getattr(heard, "ok", bool(extra["heard"])):
                     from agent.events import Reply

@@ -14,8 +14,10 @@ module-level functions share one recogniser, made on first use.
 
 from __future__ import annotations
 
+import logging
 import threading
 from collections.abc import Iterable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -67,8 +69,10 @@ __all__ = [
     "transcribe",
     "transcribe_wav",
     "vocabulary_of_memory",
+    "voice_profile_of",
 ]
 
+log = logging.getLogger(__name__)
 _lock = threading.Lock()
 _recognizer: Recognizer | None = None
 _speaker: Speaker | None = None
@@ -86,19 +90,50 @@ def vocabulary_of_memory(memory: Any) -> tuple[list[Any], list[str]]:
     return objects, list(users.values())
 
 
+def voice_profile_of(memory: Any, speaker: str | None) -> str | None:
+    """The file of `speaker`'s voice profile in `memory` (`pga voice enrol`), or None: no
+    such user, no profile, or a profile that is not a valid adaptation (logged; the model as
+    shipped is used then)."""
+    if memory is None or not speaker:
+        return None
+    from agent.voice.adapt import check_mllr
+    from memory import UnknownRecordError
+
+    try:
+        user = memory.get_user(speaker)
+    except UnknownRecordError:
+        return None
+    path = memory.voice_profile_path(user.id)
+    if path is None:
+        return None
+    try:
+        check_mllr(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        log.warning("%s's voice profile %s is unusable (%s); recognising without it", speaker,
+                    path, exc)  # fmt: skip
+        return None
+    return str(path)
+
+
 def default_recognizer(
     objects: Iterable[Any] | None = None,
     owners: Iterable[str] | None = None,
     memory: Any = None,
+    speaker: str | None = None,
 ) -> Recognizer:
     """The shared recogniser, its grammar brought up to date with what is given (objects and
-    owners, or a memory to read them from); with nothing given, the last vocabulary stays."""
+    owners, or a memory to read them from); with nothing given, the last vocabulary stays.
+    With a memory and a `speaker`, it uses that person's voice profile, if they have one
+    (and the model as shipped otherwise)."""
     global _recognizer
     if memory is not None:
         objects, owners = vocabulary_of_memory(memory)
+    profile = voice_profile_of(memory, speaker) if memory is not None else None
     with _lock:
-        if _recognizer is None:
-            _recognizer = Recognizer(objects or (), owners or ())
+        # a memory gives the whole vocabulary, so a new speaker's recogniser starts complete
+        if _recognizer is None or (memory is not None and _recognizer.config.mllr != profile):
+            cfg = replace(RecognizerConfig(), mllr=profile)
+            _recognizer = Recognizer(objects or (), owners or (), cfg)
             return _recognizer
     if objects is not None:
         objs = list(objects)
@@ -113,9 +148,12 @@ def transcribe(
     objects: Sequence[Any] | None = None,
     owners: Sequence[str] | None = None,
     memory: Any = None,
+    speaker: str | None = None,
 ) -> Transcript:
-    """One utterance (int16 mono) with the shared recogniser."""
-    return default_recognizer(objects, owners, memory).transcribe(audio, sample_rate)
+    """One utterance (int16 mono) with the shared recogniser (`speaker`'s voice profile in
+    `memory`, when they have one)."""
+    rec = default_recognizer(objects, owners, memory, speaker)
+    return rec.transcribe(audio, sample_rate)
 
 
 def transcribe_wav(
@@ -123,9 +161,10 @@ def transcribe_wav(
     objects: Sequence[Any] | None = None,
     owners: Sequence[str] | None = None,
     memory: Any = None,
+    speaker: str | None = None,
 ) -> Transcript:
     """One utterance from a WAV file (any rate; converted to 16 kHz mono)."""
-    return transcribe(read_wav(path), SAMPLE_RATE, objects, owners, memory)
+    return transcribe(read_wav(path), SAMPLE_RATE, objects, owners, memory, speaker)
 
 
 def _shared_speaker() -> Speaker:

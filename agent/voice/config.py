@@ -39,6 +39,13 @@ class RecognizerConfig:
     # and with 60 off-topic phrases instead of 24 (-3.038 -> -3.111: 6 of 121 acted on).
     score_centre: float = -3.111
     denoised_score_centre: float = -1.848
+    # The centre for speech as it is with a speaker's adaptation loaded (`mllr`): adapted, the
+    # right sentences fit better and so does off-topic speech of the same voice. Calibrated the
+    # same way (`pga bench voice --calibrate`), each voice enrolled from 20 prompts
+    # (`benchmarks.voice.ENROLMENT_SEED`) and its clean held-out utterances decoded with its
+    # adaptation: trusted right 119 of 120, wrong 1, off-topic acted on 6 of 120 (the centre
+    # above would have let 18 through); without the adaptation 99, 6 and 6 of 121.
+    adapted_score_centre: float = -2.9409
     score_slope: float = 3.0
     # Denoised utterances are trusted by a logistic model over the alignment's shape instead
     # of the mean score alone (agent/voice/trust.py; None: the mean score and the centre
@@ -92,6 +99,10 @@ class RecognizerConfig:
     # extra pocketsphinx options of the grammar search (not the aligner), e.g. (("maxhmmpf",
     # -1),)
     decoder_options: tuple[tuple[str, float | int | bool | str], ...] = ()
+    # A speaker's adaptation of the acoustic model (agent.voice.adapt, `pga voice enrol`;
+    # None: the model as shipped): a file in pocketsphinx's MLLR format. Used for speech as it
+    # is; denoised speech keeps the model as shipped (docs/voice.md, "Speaker adaptation").
+    mllr: str | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_confidence <= 1.0:

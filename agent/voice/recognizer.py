@@ -183,7 +183,7 @@ class Recognizer:
         set_loglevel("FATAL")
         self.config = cfg = config or RecognizerConfig()
 
-        def search(topn: int):
+        def search(topn: int, adapted: bool):
             return Decoder(
                 samprate=SAMPLE_RATE,
                 lm=None,
@@ -195,24 +195,34 @@ class Recognizer:
                 wbeam=cfg.beam,
                 topn=topn,
                 loglevel="FATAL",  # "final result does not match the grammar": handled below
+                **(self._adapted() if adapted else {}),
                 **dict(cfg.decoder_options),
             )
 
+        def aligner(adapted: bool):
+            # Forced alignment for the confidence: its own decoder, with the lattice pass (the
+            # segment scores need it) and the same normalisation.
+            return Decoder(
+                samprate=SAMPLE_RATE,
+                lm=None,
+                dither=cfg.dither,
+                cmn=cfg.cmn,
+                loglevel="FATAL",
+                **(self._adapted() if adapted else {}),
+            )
+
         # The grammar search: one for speech as it is, one for denoised speech (and its second
-        # decode) when their `topn` differs (RecognizerConfig.topn).
-        self._decoder = search(cfg.topn)
-        self._denoised_decoder = (
-            self._decoder if cfg.denoised_topn == cfg.topn else search(cfg.denoised_topn)
-        )
-        # Forced alignment for the confidence: its own decoder, with the lattice pass (the
-        # segment scores need it) and the same normalisation.
-        self._aligner = Decoder(
-            samprate=SAMPLE_RATE,
-            lm=None,
-            dither=self.config.dither,
-            cmn=self.config.cmn,
-            loglevel="FATAL",
-        )
+        # decode) when their `topn` differs (RecognizerConfig.topn) or a speaker's adaptation
+        # is loaded: it was estimated on clean speech, so denoised speech is searched, aligned
+        # and trusted with the model as shipped (docs/voice.md, "Speaker adaptation").
+        adapted = cfg.mllr is not None
+        self._decoder = search(cfg.topn, adapted)
+        self._aligner = aligner(adapted)
+        if not adapted and cfg.denoised_topn == cfg.topn:
+            self._denoised_decoder = self._decoder
+        else:
+            self._denoised_decoder = search(cfg.denoised_topn, False)
+        self._denoised_aligner = aligner(False) if adapted else self._aligner
         self._lm: object | None = None  # the general-LM decoder, made on first need
         self._lock = threading.RLock()
         self._added: dict[str, str] = {}  # words given pronunciations at run time
@@ -221,6 +231,10 @@ class Recognizer:
         self.vocabulary: Vocabulary | None = None
         self.grammar: Grammar | None = None
         self.update_vocabulary(objects, owners)
+
+    def _adapted(self) -> dict[str, str]:
+        """The decoder option that loads the speaker's adaptation, if there is one."""
+        return {"mllr": str(self.config.mllr)} if self.config.mllr is not None else {}
 
     # -- vocabulary --------------------------------------------------------------------------
     def update_vocabulary(self, objects: Iterable[NamedObject], owners: Iterable[str] = ()) -> bool:
@@ -232,8 +246,9 @@ class Recognizer:
         grammar = build_grammar(vocabulary, self.config.slot_weight)
         with self._lock:
             searches = list({id(d): d for d in (self._decoder, self._denoised_decoder)}.values())
+            aligners = list({id(d): d for d in (self._aligner, self._denoised_aligner)}.values())
             new = pronounce(sorted(grammar.words), self._decoder.lookup_word)
-            for dec in [*searches, self._aligner]:
+            for dec in [*searches, *aligners]:
                 for word, phones in new.items():
                     dec.add_word(word, phones, False)
             self._added.update(new)
@@ -314,8 +329,13 @@ class Recognizer:
         text = _hypothesis(dec)
         assert self.grammar is not None
         if text and self.grammar.accepts(text):
-            score, features = self._align(chunks, text)
-            centre = cfg.denoised_score_centre if denoised else cfg.score_centre
+            score, features = self._align(chunks, text, denoised)
+            if denoised:
+                centre = cfg.denoised_score_centre
+            elif cfg.mllr is not None:
+                centre = cfg.adapted_score_centre
+            else:
+                centre = cfg.score_centre
             if score is None:
                 confidence = 0.0
             elif denoised and cfg.denoised_trust is not None:
@@ -329,12 +349,14 @@ class Recognizer:
         guess = self._general_lm(chunks) if cfg.fallback_lm else text
         return Transcript(guess, 0.0, False, cfg.min_confidence)
 
-    def _align(self, chunks: list[np.ndarray], text: str) -> tuple[float | None, np.ndarray | None]:
+    def _align(
+        self, chunks: list[np.ndarray], text: str, denoised: bool = False
+    ) -> tuple[float | None, np.ndarray | None]:
         """`text` force-aligned to the audio: the mean acoustic log score per speech frame
         and the alignment's `agent.voice.trust.FEATURES` (None, None when it cannot be
         aligned). The FSG search's own segment scores are not used: without the lattice pass
         (`bestpath`) it gives none."""
-        al = self._aligner
+        al = self._denoised_aligner if denoised else self._aligner
         try:
             al.set_align_text(text)
             al.start_utt()
@@ -363,7 +385,10 @@ class Recognizer:
         from pocketsphinx import Decoder
 
         if self._lm is None:
-            self._lm = Decoder(samprate=SAMPLE_RATE, dither=self.config.dither, loglevel="FATAL")
+            self._lm = Decoder(
+                samprate=SAMPLE_RATE, dither=self.config.dither, loglevel="FATAL",
+                **self._adapted(),
+            )  # fmt: skip
         lm = self._lm
         lm.start_utt()  # type: ignore[attr-defined]
         lm.process_raw(np.concatenate(chunks).tobytes(), False, True)  # type: ignore[attr-defined]

@@ -102,7 +102,7 @@ def test_a_table_rebuild_migration_runs_with_foreign_keys_off(v1: Path) -> None:
 
 
 def test_migrations_must_be_numbered_in_order() -> None:
-    assert check_migrations(MIGRATIONS) == len(MIGRATIONS) == 2
+    assert check_migrations(MIGRATIONS) == len(MIGRATIONS) == 3
     with pytest.raises(ValueError, match="numbered"):
         check_migrations((*MIGRATIONS, Migration(NEXT + 1, "gap", ("SELECT 1",))))
     with pytest.raises(ValueError, match="does nothing"):
@@ -126,7 +126,7 @@ def test_a_newer_database_is_refused_and_left_byte_for_byte(tmp_path: Path, dige
 
 def test_v2_gives_the_fixture_aligned_embedding_files(v1: Path) -> None:
     with Memory.open(v1) as mem:
-        assert mem.schema_version == 2
+        assert mem.schema_version == len(MIGRATIONS)
         columns = [r[1] for r in mem._conn.execute("PRAGMA table_info(embeddings)")]
         assert "aligned_to" in columns
         table = mem.node_table(aligned="side/v1")
@@ -139,3 +139,18 @@ def test_v2_gives_the_fixture_aligned_embedding_files(v1: Path) -> None:
         assert side is not None and side.shape == (8, 3)
         assert mem.missing_aligned("side/v1") == []
         assert mem.check() == []
+
+
+def test_v3_gives_the_fixture_voice_profiles(v1: Path, tmp_path: Path) -> None:
+    """The v1 fixture, migrated, keeps a voice profile through backup and restore."""
+    with Memory.open(v1) as mem:
+        assert mem.voice_profiles() == []
+        anna = mem.list_users()[0]
+        mem.set_voice_profile(anna.id, b"1\n3\n", {"recordings": 20})
+        mem.backup(tmp_path / "copy")
+    with Memory.open(tmp_path / "copy") as copy:
+        (profile,) = copy.voice_profiles()
+        assert profile.info == {"recordings": 20}
+        path = copy.voice_profile_path(anna.id)
+        assert path is not None and path.read_bytes() == b"1\n3\n"
+        assert copy.check() == []

@@ -1,0 +1,500 @@
+"""Speaker adaptation: the acoustic model fitted to one person's voice from a few sentences.
+
+A person reads `enrolment_prompts` aloud (`pga voice enrol`); `adapt` estimates one affine
+transform of the model's Gaussian means (MLLR, mean only, one class, a block per feature stream:
+cepstra, deltas, double deltas) that makes the recordings most likely, and returns it in the
+file format pocketsphinx loads with its `mllr` option (`RecognizerConfig.mllr`). The bundled
+en-us model is used as shipped otherwise; nothing is downloaded, nothing is retrained.
+
+How: each recording is force-aligned to its text down to HMM states (senones) with
+pocketsphinx; the features pocketsphinx decodes (13 MFCC with its own noise removal, batch
+cepstral mean, deltas) are recomputed here with the same front end (`cepstra`, a port of
+pocketsphinx's `fe_sigproc.c` / `fe_noise.c` defaults for this model: 25 filters 130-6800 Hz,
+DCT-II, lifter 22); each frame's posterior over its senone's 128 Gaussians per stream gives
+the occupancies, and each row of the transform is the weighted least-squares solution of
+Leggetter & Woodland (1995) with diagonal covariances, pulled towards the identity by
+`prior` (a share of the statistics' own weight) so that a few sentences cannot run away.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agent.voice.audio import SAMPLE_RATE
+
+N_PROMPTS = 20  # sentences a person reads for an enrolment
+MIN_RECORDINGS = 5  # fewer aligned recordings than this: no adaptation
+MIN_FRAMES = 500  # [10 ms frames] of aligned speech and silence, at least
+PRIOR = 0.0  # the pull towards the identity (see `_solve`): chosen on held-out voices
+
+# the model's front end (feat.params of pocketsphinx's en-us model; fe defaults otherwise)
+_SHIFT, _FRAME, _NFFT, _NFILT, _NCEP = 160, 410, 512, 25, 13
+_LOWERF, _UPPERF, _LIFTER, _ALPHA = 130.0, 6800.0, 22, 0.97
+_STREAMS = 3  # -svspec 0-12/13-25/26-38
+_LOG_FLOOR = 1e-4
+_LOG_BASE = 1.0001  # pocketsphinx's logmath base
+_SENSCR_SHIFT = 10  # mixture weights are stored >> this
+
+
+class AdaptationError(ValueError):
+    """The recordings cannot give an adaptation (too few, or none matches its text)."""
+
+
+@dataclass(frozen=True)
+class Adaptation:
+    """An estimated speaker adaptation: `mllr` is the file pocketsphinx loads."""
+
+    mllr: str
+    recordings: int  # recordings used
+    skipped: tuple[str, ...]  # texts whose recording could not be aligned to them
+    frames: int
+    fit_before: float  # mean acoustic score per frame of the aligned recordings, as shipped
+    fit_after: float  # the same with the adaptation (higher is better)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "recordings": self.recordings,
+            "skipped": list(self.skipped),
+            "frames": self.frames,
+            "fit_before": round(self.fit_before, 3),
+            "fit_after": round(self.fit_after, 3),
+            **self.info,
+        }
+
+
+# -- the model's files -------------------------------------------------------------------------
+def model_dir() -> Path:
+    import pocketsphinx
+
+    return Path(pocketsphinx.get_model_path()) / "en-us" / "en-us"
+
+
+def _read_s3_header(f: Any) -> None:
+    if f.readline().strip() != b"s3":
+        raise ValueError("not a Sphinx-3 parameter file")
+    while f.readline().strip() != b"endhdr":
+        pass
+    (magic,) = struct.unpack("<I", f.read(4))
+    if magic != 0x11223344:
+        raise ValueError("unexpected byte order in a Sphinx-3 parameter file")
+
+
+def _read_gauden(path: Path) -> list[np.ndarray]:
+    """means or variances: per stream [codebook, density, dims]."""
+    with open(path, "rb") as f:
+        _read_s3_header(f)
+        n_mgau, n_feat, n_density = struct.unpack("<3i", f.read(12))
+        veclen = struct.unpack(f"<{n_feat}i", f.read(4 * n_feat))
+        (n,) = struct.unpack("<i", f.read(4))
+        data = np.frombuffer(f.read(4 * n), dtype="<f4").astype(np.float64)
+    if n != n_mgau * n_density * sum(veclen):
+        raise ValueError(f"{path}: size does not match its header")
+    rows = data.reshape(n_mgau, -1)
+    out, offset = [], 0
+    for v in veclen:
+        out.append(rows[:, offset : offset + n_density * v].reshape(n_mgau, n_density, v))
+        offset += n_density * v
+    return out
+
+
+def _read_sendump(path: Path) -> np.ndarray:
+    """ln of the mixture weights, [stream, density, senone] (8-bit, unclustered dump)."""
+    with open(path, "rb") as f:
+        for _ in range(2):  # title, header
+            (n,) = struct.unpack("<i", f.read(4))
+            f.read(n)
+        info: dict[str, str] = {}
+        while True:
+            (n,) = struct.unpack("<i", f.read(4))
+            if n == 0:
+                break
+            key, _, value = f.read(n).rstrip(b"\0").decode().partition(" ")
+            info[key] = value
+        if int(info.get("cluster_count", "0")) != 0:
+            raise ValueError(f"{path}: clustered mixture weights are not supported")
+        rows, cols = struct.unpack("<2i", f.read(8))
+        q = np.frombuffer(f.read(), dtype=np.uint8)
+    n_feat = int(info.get("feature_count", "1"))
+    q = q.reshape(n_feat, rows, cols)
+    lw = -q.astype(np.float64) * (1 << _SENSCR_SHIFT) * math.log(_LOG_BASE)
+    return lw - np.log(np.exp(lw).sum(axis=1, keepdims=True))  # undo the truncation
+
+
+@dataclass(frozen=True)
+class _Model:
+    means: list[np.ndarray]
+    variances: list[np.ndarray]
+    log_weights: np.ndarray
+    ciphones: dict[str, int]
+
+
+@cache
+def _model() -> _Model:
+    d = model_dir()
+    variances = [np.maximum(v, 1e-4) for v in _read_gauden(d / "variances")]  # varfloor
+    means = _read_gauden(d / "means")
+    if len(means) != _STREAMS or any(m.shape[-1] != _NCEP for m in means):
+        raise ValueError(f"{d}: expected {_STREAMS} streams of {_NCEP}")
+    # PTM: one codebook per CI phone, in the model's (sorted) phone order
+    names = _ciphones(d / "mdef")
+    if len(names) != means[0].shape[0]:
+        raise ValueError(f"{d}: {len(names)} phones but {means[0].shape[0]} codebooks")
+    return _Model(
+        means, variances, _read_sendump(d / "sendump"), {p: i for i, p in enumerate(names)}
+    )
+
+
+def _ciphones(mdef: Path) -> list[str]:
+    """The CI phones of a binary mdef ("BMDF"), in their id order."""
+    data = mdef.read_bytes()
+    if not data.startswith(b"BMDF"):
+        raise ValueError(f"{mdef}: not a binary model definition")
+    # header: "BMDF", version, a format description string, then 10 int32 counts
+    pos = 4 + 4
+    (n,) = struct.unpack("<i", data[pos : pos + 4])
+    pos += 4 + n
+    pos = (pos + 3) // 4 * 4
+    counts = struct.unpack("<10i", data[pos : pos + 40])
+    n_ciphone = counts[0]
+    pos += 40
+    names = []
+    for _ in range(n_ciphone):
+        end = data.index(b"\0", pos)
+        names.append(data[pos:end].decode())
+        pos = end + 1
+    return names
+
+
+# -- the front end -----------------------------------------------------------------------------
+@cache
+def _filterbank() -> np.ndarray:
+    def mel(f: float) -> float:
+        return 2595.0 * math.log10(1.0 + f / 700.0)
+
+    def melinv(m: float) -> float:
+        return 700.0 * (10 ** (m / 2595.0) - 1.0)
+
+    lo, hi = mel(_LOWERF), mel(_UPPERF)
+    width = (hi - lo) / (_NFILT + 1)
+    step = SAMPLE_RATE / _NFFT
+    fb = np.zeros((_NFILT, _NFFT // 2 + 1))
+    for i in range(_NFILT):
+        left, centre, right = (
+            int(melinv((i + j) * width + lo) / step + 0.5) * step for j in range(3)
+        )
+        for j in range(_NFFT // 2):
+            hz = j * step
+            if hz < left:
+                continue
+            if hz > right:
+                break
+            area = 2.0 / (right - left)  # unit area
+            fb[i, j] = min((hz - left) / (centre - left), (right - hz) / (right - centre)) * area
+    return fb
+
+
+@cache
+def _dct() -> np.ndarray:
+    i = np.arange(_NCEP)[:, None]
+    j = np.arange(_NFILT)[None, :]
+    m = np.cos(math.pi / _NFILT * i * (j + 0.5))
+    m[0] *= math.sqrt(1.0 / _NFILT)
+    m[1:] *= math.sqrt(2.0 / _NFILT)
+    lifter = 1 + _LIFTER / 2 * np.sin(np.arange(_NCEP) * math.pi / _LIFTER)
+    return m * lifter[:, None]
+
+
+def _remove_noise(mf: np.ndarray) -> np.ndarray:
+    """pocketsphinx's noise removal on the mel spectrum (fe_noise.c, floating point)."""
+    lam_p, lam_a, lam_b, lam_t, mu_t, max_gain = 0.7, 0.995, 0.5, 0.85, 0.2, 20.0
+    idx = np.arange(_NFILT)
+    lo, hi = np.maximum(idx - 4, 0), np.minimum(idx + 4, _NFILT - 1)
+
+    def envelope(buf: np.ndarray, floor: np.ndarray) -> np.ndarray:
+        return np.where(buf >= floor, lam_a * floor + (1 - lam_a) * buf,
+                        lam_b * floor + (1 - lam_b) * buf)  # fmt: skip
+
+    out = np.empty_like(mf)
+    power, noise, floor, peak = mf[0].copy(), mf[0] / max_gain, mf[0] / max_gain, np.zeros(_NFILT)
+    for t, frame in enumerate(mf):
+        power = lam_p * power + (1 - lam_p) * frame
+        noise = envelope(power, noise)
+        signal = np.maximum(power - noise, 1.0)
+        floor = envelope(signal, floor)
+        before = signal
+        peak = peak * lam_t
+        signal = np.where(signal < lam_t * peak, peak * mu_t, signal)
+        peak = np.where(before > peak, before, peak)
+        signal = np.maximum(signal, floor)
+        with np.errstate(divide="ignore", invalid="ignore"):  # digital silence: power 0
+            gain = np.where(signal < max_gain * power, signal / power, max_gain)
+        gain = np.maximum(gain, 1.0 / max_gain)
+        c = np.concatenate([[0.0], np.cumsum(gain)])
+        out[t] = frame * (c[hi + 1] - c[lo]) / (hi - lo + 1)
+    return out
+
+
+def cepstra(pcm: np.ndarray) -> np.ndarray:
+    """[frames, 13] MFCC of int16 audio at 16 kHz, as pocketsphinx computes them for this
+    model (without dither), before the cepstral mean."""
+    x = np.asarray(pcm, dtype=np.float64).reshape(-1)
+    if x.size == 0:
+        return np.zeros((0, _NCEP))
+    y = np.empty_like(x)
+    y[0] = x[0]
+    y[1:] = x[1:] - _ALPHA * x[:-1]
+    n = 1 + max(0, len(y) - _FRAME) // _SHIFT
+    frames = np.zeros((n + 1, _FRAME))
+    for i in range(n):
+        seg = y[i * _SHIFT : i * _SHIFT + _FRAME]
+        frames[i, : len(seg)] = seg
+    rest = y[n * _SHIFT :] if len(y) > (n - 1) * _SHIFT + _FRAME else y[:0]
+    frames[n, : len(rest)] = rest  # the leftover samples, zero padded (fe_end_utt)
+    if not len(rest):
+        frames = frames[:n]
+    window = 0.54 - 0.46 * np.cos(2 * np.pi * np.arange(_FRAME) / (_FRAME - 1))
+    spec = np.abs(np.fft.rfft(frames * window, _NFFT)) ** 2
+    mel = _remove_noise(spec @ _filterbank().T)
+    return np.log(mel + _LOG_FLOOR) @ _dct().T
+
+
+def features(cep: np.ndarray) -> list[np.ndarray]:
+    """The three streams pocketsphinx scores (1s_c_d_dd, batch CMN): cepstra, deltas, double
+    deltas."""
+    c = cep - cep.mean(axis=0)
+    p = np.concatenate([c[:1].repeat(3, 0), c, c[-1:].repeat(3, 0)])
+    n = len(c)
+
+    def at(k: int) -> np.ndarray:
+        return p[3 + k : 3 + k + n]
+
+    return [c, at(2) - at(-2), (at(3) - at(-1)) - (at(1) - at(-3))]
+
+
+# -- alignment and estimation ------------------------------------------------------------------
+def _aligner(mllr: str | None = None) -> Any:
+    from pocketsphinx import Decoder
+
+    options: dict[str, Any] = {"mllr": mllr} if mllr else {}
+    # the wide beams and no lattice pass align every right sentence (docs/voice.md, "Trust")
+    return Decoder(samprate=SAMPLE_RATE, lm=None, dither=False, cmn="batch", bestpath=False,
+                   beam=1e-60, pbeam=1e-60, wbeam=1e-60, loglevel="FATAL", **options)  # fmt: skip
+
+
+def _align_states(
+    dec: Any, pcm: np.ndarray, text: str
+) -> tuple[list[tuple[int, int, int, int]], float]:
+    """[(start, frames, senone, codebook)] of `text` aligned to `pcm`, and the mean acoustic
+    score per frame; RuntimeError when it cannot be aligned."""
+    from agent.voice.pronounce import pronounce
+
+    for word, phones in pronounce(sorted(set(text.split())), dec.lookup_word).items():
+        dec.add_word(word, phones, True)
+    dec.set_align_text(text)
+    raw = pcm.astype(np.int16).tobytes()
+    dec.start_utt()
+    dec.process_raw(raw, False, True)
+    dec.end_utt()
+    dec.set_alignment()  # the word alignment, refined to phones and states
+    dec.start_utt()
+    dec.process_raw(raw, False, True)
+    dec.end_utt()
+    al = dec.get_alignment()
+    if al is None:
+        raise RuntimeError("no alignment")
+    cbs = _model().ciphones
+    states, score, frames = [], 0, 0
+    for phone in al.phones():
+        cb = cbs[phone.name]
+        for st in phone:
+            states.append((st.start, st.duration, int(st.name), cb))
+            score += st.score
+            frames += st.duration
+    return states, score / max(1, frames)
+
+
+def _accumulate(
+    stats: list[list[np.ndarray]],
+    feats: list[np.ndarray],
+    states: Iterable[tuple[int, int, int, int]],
+) -> int:
+    m = _model()
+    used = 0
+    for start, dur, sen, cb in states:
+        end = min(start + dur, len(feats[0]))
+        if end <= start:
+            continue
+        used += end - start
+        for f in range(_STREAMS):
+            o = feats[f][start:end]  # [T, 13]
+            mu, var = m.means[f][cb], m.variances[f][cb]  # [128, 13]
+            ll = (
+                m.log_weights[f, :, sen][None, :]
+                - 0.5 * np.log(2 * np.pi * var).sum(1)[None, :]
+                - 0.5 * (((o[:, None, :] - mu[None]) ** 2) / var[None]).sum(-1)
+            )
+            g = np.exp(ll - ll.max(axis=1, keepdims=True))
+            g /= g.sum(axis=1, keepdims=True)  # [T, 128]
+            stats[f][0][cb] += g.sum(0)
+            stats[f][1][cb] += g.T @ o
+    return used
+
+
+def _solve(stats: list[list[np.ndarray]], prior: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per stream (A, b) with new means A mu + b."""
+    m = _model()
+    out = []
+    for f in range(_STREAMS):
+        occ = stats[f][0].reshape(-1)
+        first = stats[f][1].reshape(-1, _NCEP)
+        mu = m.means[f].reshape(-1, _NCEP)
+        var = m.variances[f].reshape(-1, _NCEP)
+        xi = np.hstack([mu, np.ones((len(mu), 1))])
+        a, b = np.eye(_NCEP), np.zeros(_NCEP)
+        for i in range(_NCEP):
+            g = (xi * (occ / var[:, i])[:, None]).T @ xi
+            k = ((first[:, i] / var[:, i])[:, None] * xi).sum(0)
+            identity = np.zeros(_NCEP + 1)
+            identity[i] = 1.0
+            lam = prior * np.trace(g) / (_NCEP + 1)
+            w = np.linalg.solve(
+                g + (lam + 1e-9 * np.trace(g)) * np.eye(_NCEP + 1), k + lam * identity
+            )
+            a[i], b[i] = w[:_NCEP], w[_NCEP]
+        out.append((a, b))
+    return out
+
+
+def mllr_text(transform: Sequence[tuple[np.ndarray, np.ndarray]]) -> str:
+    """pocketsphinx's MLLR file: classes, streams, then per stream its length, A, b and the
+    variance scale (1: means only)."""
+    lines = ["1", str(len(transform))]
+    for a, b in transform:
+        lines.append(str(len(b)))
+        lines += [" ".join(f"{v:.7g}" for v in row) for row in a]
+        lines.append(" ".join(f"{v:.7g}" for v in b))
+        lines.append(" ".join("1" for _ in b))
+    return "\n".join(lines) + "\n"
+
+
+def check_mllr(text: str) -> None:
+    """ValueError unless `text` is an MLLR file this model can load (one class, its streams)."""
+    try:
+        values = [float(v) for v in text.split()]
+    except ValueError:
+        raise ValueError("not an MLLR file: it holds something other than numbers") from None
+    if len(values) < 2 or values[0] != 1 or values[1] != _STREAMS:
+        raise ValueError(f"not an MLLR file for this model (1 class, {_STREAMS} streams)")
+    want = 2 + _STREAMS * (1 + _NCEP * _NCEP + 2 * _NCEP)
+    if len(values) != want or any(
+        values[2 + s * (1 + _NCEP * _NCEP + 2 * _NCEP)] != _NCEP for s in range(_STREAMS)
+    ):
+        raise ValueError(
+            f"not an MLLR file for this model ({len(values)} numbers, {want} expected)"
+        )
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError("the MLLR file holds a number that is not finite")
+
+
+def adapt(
+    recordings: Sequence[tuple[str, np.ndarray]],
+    prior: float = PRIOR,
+    progress: Callable[[int, int], None] | None = None,
+) -> Adaptation:
+    """The adaptation for (text, int16 audio at 16 kHz) recordings of one person.
+
+    Each recording's speech is cut out by the endpointer as for recognition; one that cannot
+    be aligned to its text (a misread prompt, a cut recording) is skipped and named in
+    `Adaptation.skipped`. AdaptationError when fewer than `MIN_RECORDINGS` remain."""
+    import tempfile
+
+    from agent.voice.recognizer import speech_span
+
+    m = _model()
+    stats = [[np.zeros(m.means[f].shape[:2]), np.zeros(m.means[f].shape)] for f in range(_STREAMS)]
+    dec = _aligner()
+    kept: list[tuple[str, np.ndarray]] = []
+    skipped: list[str] = []
+    frames = 0
+    fits: list[float] = []
+    for i, (text, audio) in enumerate(recordings):
+        words = " ".join(str(text).lower().split())
+        pcm = speech_span(np.asarray(audio, dtype=np.int16).reshape(-1))
+        if not words or len(pcm) < _FRAME:
+            skipped.append(str(text))
+            continue
+        try:
+            states, fit = _align_states(dec, pcm, words)
+        except (RuntimeError, KeyError):
+            skipped.append(str(text))
+            continue
+        frames += _accumulate(stats, features(cepstra(pcm)), states)
+        kept.append((words, pcm))
+        fits.append(fit)
+        if progress is not None:
+            progress(i + 1, len(recordings))
+    if len(kept) < MIN_RECORDINGS or frames < MIN_FRAMES:
+        raise AdaptationError(
+            f"{len(kept)} of {len(recordings)} recordings matched their sentences "
+            f"({frames / 100:.1f} s of speech); at least {MIN_RECORDINGS} are needed — read "
+            "each sentence as it is written, in a quiet room"
+        )
+    text = mllr_text(_solve(stats, prior))
+    with tempfile.NamedTemporaryFile("w", suffix=".mllr") as fh:
+        fh.write(text)
+        fh.flush()
+        after = _aligner(fh.name)
+        fits_after = []
+        for words, pcm in kept:
+            try:
+                fits_after.append(_align_states(after, pcm, words)[1])
+            except RuntimeError:
+                fits_after.append(float("nan"))
+    return Adaptation(text, len(kept), tuple(skipped), frames,
+                      float(np.mean(fits)), float(np.nanmean(fits_after)),
+                      {"prior": prior})  # fmt: skip
+
+
+def enrolment_prompts(
+    objects: Sequence[Any], owners: Sequence[str], speaker: str, n: int = N_PROMPTS, seed: int = 0
+) -> list[str]:
+    """`n` sentences for `speaker` to read: the grammar's command forms (every kind) over the
+    memory's object names and owners, the speaker's own things as "my" — the words the
+    recogniser will hear from them. Without objects, the teachable household names."""
+    from agent.voice.grammar import COMMAND_FORMS, phrase_of
+    from agent.voice.names import TEACHABLE_NAMES
+
+    rng = np.random.default_rng(seed)
+    names = [(getattr(o, "owner", speaker), t) for o in objects for t in o.texts()]
+    if not names:
+        names = [(speaker, t) for t in TEACHABLE_NAMES]
+    others = [o for o in owners if o.lower() != speaker.lower()] or ["sam"]
+    # mostly the commands with a name in them (more words, the names), one in five another
+    # kind; no renames (they repeat a name)
+    shorter = [k for k in COMMAND_FORMS if k not in ("teach", "inspect", "fetch", "rename")]
+    prompts: list[str] = []
+    for _ in range(50 * n):
+        if len(prompts) >= n:
+            break
+        kind = ("fetch", "inspect", "teach", "fetch", "other")[len(prompts) % 5]
+        if kind == "other":
+            kind = str(rng.choice(shorter))
+        form = str(rng.choice(COMMAND_FORMS[kind]))
+        owner, name = names[int(rng.integers(len(names)))]
+        det = "my" if str(owner).lower() == speaker.lower() else f"{str(owner).lower()}'s"
+        phrase = f"{det} {phrase_of(name)}"
+        owner_word = str(rng.choice(others)).lower()
+        text = form.replace("{obj}", phrase).replace("{new}", phrase)
+        text = text.replace("{owner}", owner_word).replace("{mine}", "mine")
+        if text not in prompts:
+            prompts.append(text)
+    return prompts
