@@ -478,11 +478,19 @@ def main(argv: Sequence[str]) -> int:
                 cases, recs.__getitem__, np.random.default_rng(args.seed + 1), objects, owners
             )
         metrics.update(_metrics(enrolled_rows, enrolled_oog, "_enrolled"))
-        prompts = {
-            t for i in range(len(VOICES))
-            for t in enrolment_prompts_for(objects, owners, ENROLMENT_SEED + i)
-        }  # fmt: skip
-        metrics["utterances_also_enrolment_prompts"] = sum(c.text in prompts for c in cases)
+        # utterances whose sentence their voice read at enrolment, and the accuracy without them
+        read = {
+            v: set(enrolment_prompts_for(objects, owners, ENROLMENT_SEED + i))
+            for i, v in enumerate(VOICES)
+        }
+        metrics["utterances_read_at_enrolment"] = sum(c.text in read[c.voice] for c in cases)
+        for cond in ("clean", "noisy"):
+            rs = [
+                r for r in enrolled_rows if r["cond"] == cond and r["text"] not in read[r["voice"]]
+            ]
+            metrics[f"command_accuracy_{cond}_enrolled_unread"] = round(
+                sum(r["right"] for r in rs) / max(1, len(rs)), 4
+            )
     targets = {
         "command_accuracy_clean": results.Target(">=", 0.95),
         "command_accuracy_noisy": results.Target(">=", 0.85),

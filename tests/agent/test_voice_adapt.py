@@ -1,0 +1,276 @@
+"""Speaker adaptation (`agent.voice.adapt`, `pga voice …`): the front end is pocketsphinx's, an
+enrolment makes the model fit that voice better on sentences it did not read, profiles live in
+the memory per user and reach the recogniser, and bad recordings or files are refused clearly."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from agent.cli import main
+from agent.intents import KnownObject
+from agent.voice import adapt
+from agent.voice.audio import pad, to_wav_bytes
+from memory import Memory
+
+needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="no espeak-ng")
+FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "memory_v1"
+KNOWN = [
+    KnownObject(1, "Alex", "sleeping pills", ("pills I take at night",)),
+    KnownObject(2, "Alex", "wallet"),
+    KnownObject(3, "Sam", "phone", ("mobile",)),
+]
+OWNERS = ["Alex", "Sam"]
+
+
+def spoken(text: str, voice: str = "en+m3", speed: int = 150, seed: int = 0) -> np.ndarray:
+    """espeak-ng speech with a microphone's noise floor around it."""
+    from agent.voice import synthesize
+
+    rng = np.random.default_rng(seed)
+    x = pad(synthesize(text, voice, speed), 0.3, 0.5).astype(np.float64)
+    return np.clip(x + rng.normal(0.0, 2.0, x.size), -32768, 32767).astype(np.int16)
+
+
+@pytest.fixture(scope="module")
+def enrolled() -> tuple[adapt.Adaptation, list[str]]:
+    """en+m3 enrolled from 10 prompts; the prompts it read."""
+    prompts = adapt.enrolment_prompts(KNOWN, OWNERS, "Alex", n=10)
+    recordings = [(t, spoken(t, speed=140 + 4 * i, seed=i)) for i, t in enumerate(prompts)]
+    return adapt.adapt(recordings), prompts
+
+
+# -- the front end and the file format --------------------------------------------------------
+@needs_espeak
+def test_the_front_end_computes_what_pocketsphinx_decodes() -> None:
+    """The same sentence force-aligned from pocketsphinx's own features and from ours: the
+    same word boundaries and nearly the same score (the MLLR statistics need its features)."""
+    from pocketsphinx import Decoder
+
+    from agent.voice.recognizer import speech_span
+
+    text = "bring me sam's phone"
+    pcm = speech_span(spoken(text))
+
+    def words(feed: str) -> list[tuple[str, int, int, int]]:
+        d = Decoder(samprate=16000, lm=None, dither=False, cmn="batch", loglevel="FATAL")
+        d.set_align_text(text)
+        d.start_utt()
+        if feed == "raw":
+            d.process_raw(pcm.tobytes(), False, True)
+        else:
+            d.process_cep(adapt.cepstra(pcm).astype(np.float32).tobytes(), False, True)
+        d.end_utt()
+        return [(s.word, s.start_frame, s.end_frame, s.ascore) for s in d.seg()]
+
+    theirs, ours = words("raw"), words("cep")
+    assert [w[0] for w in theirs] == [w[0] for w in ours]
+    assert all(abs(a[1] - b[1]) <= 1 and abs(a[2] - b[2]) <= 1 for a, b in zip(theirs, ours))
+    total = sum(w[3] for w in theirs), sum(w[3] for w in ours)
+    assert abs(total[0] - total[1]) <= 0.05 * abs(total[0]), total
+
+
+def test_an_identity_transform_loads_and_changes_nothing(tmp_path: Path) -> None:
+    identity = adapt.mllr_text([(np.eye(13), np.zeros(13))] * 3)
+    adapt.check_mllr(identity)
+    path = tmp_path / "identity.mllr"
+    path.write_text(identity)
+    from pocketsphinx import Decoder
+
+    Decoder(samprate=16000, lm=None, mllr=str(path), loglevel="FATAL")  # loads
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["", "hello", "1\n3\n13\n1 2 3\n", "2\n3\n" + "0 " * 600, "nan " * 600],
+)
+def test_what_is_not_an_adaptation_is_refused(text: str) -> None:
+    with pytest.raises(ValueError, match="MLLR|number"):
+        adapt.check_mllr(text)
+    with pytest.raises(ValueError):
+        adapt.check_mllr(adapt.mllr_text([(np.eye(13), np.full(13, np.nan))] * 3))
+
+
+# -- estimation -------------------------------------------------------------------------------
+def test_prompts_name_the_memory_s_things_and_repeat_nothing() -> None:
+    prompts = adapt.enrolment_prompts(KNOWN, OWNERS, "Alex", n=20)
+    assert len(prompts) == len(set(prompts)) == 20
+    assert sum("my sleeping pills" in p or "my wallet" in p for p in prompts) >= 3
+    assert any("sam's" in p for p in prompts)
+    assert not any(p.startswith("rename") for p in prompts)
+    assert adapt.enrolment_prompts([], [], "Alex", n=5)  # an empty memory: teachable names
+
+
+@needs_espeak
+def test_an_enrolment_fits_the_voice_better_on_sentences_it_did_not_read(enrolled) -> None:
+    from agent.voice import Recognizer, RecognizerConfig
+
+    adaptation, prompts = enrolled
+    assert adaptation.recordings == 10 and not adaptation.skipped
+    assert adaptation.fit_after > adaptation.fit_before
+    others = ["where is my wallet", "bring me the pills i take at night", "get sam's mobile"]
+    assert not set(others) & set(prompts)
+    import tempfile
+
+    with tempfile.NamedTemporaryFile("w", suffix=".mllr") as fh:
+        fh.write(adaptation.mllr)
+        fh.flush()
+        base = Recognizer(KNOWN, OWNERS, RecognizerConfig(fallback_lm=False))
+        mine = Recognizer(KNOWN, OWNERS, RecognizerConfig(fallback_lm=False, mllr=fh.name))
+        for i, text in enumerate(others):
+            audio = spoken(text, speed=160, seed=100 + i)
+            before, after = base.transcribe(audio), mine.transcribe(audio)
+            assert after.text == text, after
+            assert before.score is not None and after.score is not None
+            assert after.score > before.score + 0.3, (text, before.score, after.score)
+
+
+@needs_espeak
+def test_too_few_or_wrong_recordings_make_no_adaptation() -> None:
+    prompts = adapt.enrolment_prompts(KNOWN, OWNERS, "Alex", n=6)
+    few = [(t, spoken(t)) for t in prompts[:3]]
+    with pytest.raises(adapt.AdaptationError, match="at least 5"):
+        adapt.adapt(few)
+    silence = np.zeros(16000, dtype=np.int16)
+    with pytest.raises(adapt.AdaptationError, match="0 of 6"):
+        adapt.adapt([(t, silence) for t in prompts])
+
+
+@needs_espeak
+def test_a_recording_that_does_not_match_its_text_is_skipped(enrolled) -> None:
+    _, prompts = enrolled
+    recordings = [(t, spoken(t, seed=i)) for i, t in enumerate(prompts[:6])]
+    recordings.append(("", spoken("stop")))
+    recordings.append(("get my wallet", np.zeros(8000, dtype=np.int16)))
+    result = adapt.adapt(recordings)
+    assert result.recordings == 6
+    assert set(result.skipped) == {"", "get my wallet"}
+
+
+# -- profiles in the memory, and who gets which ----------------------------------------------
+@pytest.fixture
+def mem_dir(tmp_path: Path) -> Path:
+    dest = tmp_path / "memory"
+    shutil.copytree(FIXTURE, dest)
+    return dest
+
+
+def test_a_profile_is_kept_replaced_exported_and_deleted(mem_dir: Path, tmp_path: Path) -> None:
+    with Memory.open(mem_dir) as mem:
+        anna = mem.get_user("Anna")
+        first = mem.set_voice_profile(anna.id, b"one", {"recordings": 20})
+        first_file = mem_dir / first.path
+        second = mem.set_voice_profile(anna.id, b"two")
+        assert not first_file.exists(), "the replaced profile's file is removed"
+        assert mem.voice_profile_path(anna.id).read_bytes() == b"two"  # type: ignore[union-attr]
+        assert [p.path for p in mem.voice_profiles()] == [second.path]
+        with pytest.raises(ValueError):
+            mem.set_voice_profile(anna.id, b"")
+        archive = mem.export(tmp_path / "anna.tar.gz")
+        assert mem.check() == []
+        assert mem.delete_voice_profile(anna.id)
+        assert not mem.delete_voice_profile(anna.id)
+        assert mem.voice_profile(anna.id) is None and not (mem_dir / second.path).exists()
+    with Memory.import_(archive, tmp_path / "imported") as copy:
+        assert copy.voice_profile_path(copy.get_user("Anna").id).read_bytes() == b"two"
+
+
+def test_each_speaker_is_heard_with_their_own_profile(mem_dir: Path, caplog) -> None:
+    import agent.voice as voice
+
+    identity = adapt.mllr_text([(np.eye(13), np.zeros(13))] * 3)
+    with Memory.open(mem_dir) as mem:
+        anna = mem.get_user("Anna")
+        bob = mem.ensure_user("Bob")
+        mem.set_voice_profile(anna.id, identity.encode())
+        mem.set_voice_profile(bob.id, b"not an adaptation")
+        path = str(mem.voice_profile_path(anna.id))
+        assert voice.voice_profile_of(mem, "Anna") == path
+        assert voice.voice_profile_of(mem, "anna") == path  # names as people type them
+        assert voice.voice_profile_of(mem, "Nobody") is None
+        assert voice.voice_profile_of(mem, "Bob") is None  # unusable: logged, not used
+        assert "unusable" in caplog.text
+        assert voice.default_recognizer(memory=mem, speaker="Anna").config.mllr == path
+        assert voice.default_recognizer(memory=mem, speaker="Bob").config.mllr is None
+        assert voice.default_recognizer(memory=mem, speaker="Anna").config.mllr == path
+
+
+def test_push_to_talk_and_remote_audio_pass_the_speaker_on(monkeypatch) -> None:
+    from agent.remote import server as remote
+    from tui.voice import PushToTalk
+
+    seen: list = []
+
+    def transcribe(audio, sample_rate, memory=None, speaker=None):
+        seen.append((memory, speaker))
+        return SimpleNamespace(text="get my wallet", ok=True)
+
+    ptt = PushToTalk(SimpleNamespace(transcribe=transcribe), None)
+    assert ptt.hear(np.zeros(10, np.int16), [], "MEM", "Kim") == ("get my wallet", False)
+    assert seen == [("MEM", "Kim")]
+
+    monkeypatch.setattr(remote, "transcribe_with_voice", lambda wav, mem, who: (wav, mem, who))
+    server = remote.RemoteServer(SimpleNamespace(memory="MEM"), remote.ServeConfig())
+    assert server._transcribe(b"RIFF", "Kim") == (b"RIFF", "MEM", "Kim")
+    custom = remote.RemoteServer(SimpleNamespace(), remote.ServeConfig(), transcribe=len)
+    assert custom._transcribe(b"RIFF", "Kim") == 4  # a given transcriber gets the WAV only
+
+
+# -- the command line -------------------------------------------------------------------------
+def test_voice_commands_refuse_a_folder_without_a_memory(tmp_path: Path, capsys) -> None:
+    typo = tmp_path / "nonexist"
+    for what in (["status"], ["prompts", "--user", "Anna"], ["forget", "--user", "Anna"]):
+        assert main(["voice", *what, "--memory", str(typo)]) == 2
+        assert "there is no memory in" in capsys.readouterr().err
+    assert not typo.exists()
+
+
+def test_bad_recording_folders_are_refused_with_the_file_named(mem_dir: Path, tmp_path: Path,
+                                                              capsys) -> None:  # fmt: skip
+    rec = tmp_path / "rec"
+    rec.mkdir()
+
+    def enrol() -> str:
+        args = ["voice", "enrol", "--user", "Anna", "--memory", str(mem_dir)]
+        assert main([*args, "--recordings", str(rec)]) == 2
+        return capsys.readouterr().err
+
+    assert "no .wav files" in enrol()
+    (rec / "01.wav").write_bytes(b"RIFF garbage")
+    assert "01.wav has no 01.txt" in enrol()
+    (rec / "01.txt").write_text("  \n")
+    assert "01.txt is empty" in enrol()
+    (rec / "01.txt").write_text("get my wallet")
+    err = enrol()
+    assert "cannot use" in err and "01.wav" in err
+    with Memory.open(mem_dir) as mem:
+        assert mem.voice_profiles() == []
+
+
+@needs_espeak
+def test_enrol_from_recordings_then_status_and_forget(mem_dir: Path, tmp_path: Path,
+                                                      capsys) -> None:  # fmt: skip
+    out = tmp_path / "prompts"
+    assert main(["voice", "prompts", "--user", "Anna", "--count", "6", "--out", str(out),
+                 "--memory", str(mem_dir)]) == 0  # fmt: skip
+    assert "wrote 6 prompts" in capsys.readouterr().out
+    for i, txt in enumerate(sorted(out.glob("*.txt"))):
+        txt.with_suffix(".wav").write_bytes(to_wav_bytes(spoken(txt.read_text().strip(), seed=i)))
+    assert main(["voice", "enrol", "--user", "Anna", "--recordings", str(out),
+                 "--memory", str(mem_dir)]) == 0  # fmt: skip
+    said = capsys.readouterr().out
+    assert "Made Anna's voice profile from 6 recordings" in said
+    assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
+    assert "Anna: enrolled" in capsys.readouterr().out
+    with Memory.open(mem_dir) as mem:
+        path = mem.voice_profile_path(mem.get_user("Anna").id)
+        assert path is not None
+        adapt.check_mllr(path.read_text())
+    assert main(["voice", "forget", "--user", "Anna", "--memory", str(mem_dir)]) == 0
+    assert "Deleted Anna's voice profile" in capsys.readouterr().out
+    assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
+    assert "no voice profiles yet" in capsys.readouterr().out
