@@ -185,7 +185,9 @@ def _enrol(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
         user = _user(mem, args.user)
         had = mem.voice_profile(user.id) is not None
-        mem.set_voice_profile(user.id, adaptation.mllr.encode(), adaptation.summary())
+        denoised = adaptation.denoised_mllr
+        mem.set_voice_profile(user.id, adaptation.mllr.encode(), adaptation.summary(),
+                              None if denoised is None else denoised.encode())  # fmt: skip
     s = adaptation.summary()
     print(f"{'Replaced' if had else 'Made'} {user.name}'s voice profile from {s['recordings']} "
           f"recordings ({s['frames'] / 100:.0f} s); the model fits them "

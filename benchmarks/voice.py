@@ -181,15 +181,18 @@ def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generat
     return list(listen(chunks, rec))
 
 
-def enrol_voices(objects: list[Any], owners: list[str], folder: str) -> dict[str, str]:
-    """Each of `VOICES` enrolled as `pga voice enrol` would: {voice: MLLR file in `folder`}."""
+def enrol_voices(
+    objects: list[Any], owners: list[str], folder: str
+) -> dict[str, tuple[str, str | None]]:
+    """Each of `VOICES` enrolled as `pga voice enrol` would: {voice: (its MLLR file, the one
+    for denoised speech)}, written in `folder`."""
     from pathlib import Path
 
     from agent.voice import synthesize
     from agent.voice.adapt import adapt
     from agent.voice.audio import pad
 
-    out: dict[str, str] = {}
+    out: dict[str, tuple[str, str | None]] = {}
     rng = np.random.default_rng(ENROLMENT_SEED)
     for i, voice in enumerate(VOICES):
         recordings = []
@@ -198,10 +201,14 @@ def enrol_voices(objects: list[Any], owners: list[str], folder: str) -> dict[str
                     PAD_BEFORE_S, PAD_AFTER_S)  # fmt: skip
             x = np.clip(x.astype(np.float64) + rng.normal(0.0, 2.0, x.size), -32768, 32767)
             recordings.append((text, x.astype(np.int16)))
-        adaptation = adapt(recordings)
+        adaptation = adapt(recordings, seed=ENROLMENT_SEED + i)
         path = Path(folder) / f"{voice.replace('+', '_')}.mllr"
         path.write_text(adaptation.mllr)
-        out[voice] = str(path)
+        denoised = None
+        if adaptation.denoised_mllr is not None:
+            denoised = path.with_suffix(".denoised.mllr")
+            denoised.write_text(adaptation.denoised_mllr)
+        out[voice] = (str(path), None if denoised is None else str(denoised))
         s = adaptation.summary()
         print(f"  enrolled {voice}: {s['recordings']} recordings, fit {s['fit_before']} -> "
               f"{s['fit_after']}")  # fmt: skip
@@ -250,17 +257,18 @@ def calibrate() -> int:
     for denoised, configured in ((False, cfg.score_centre), (True, cfg.denoised_score_centre)):
         _print_centre([r for r in rows if r[0] == denoised],
                       "denoised" if denoised else "plain", configured)  # fmt: skip
-    # enrolled: each voice's utterances with its adaptation; clean only, since denoised speech
-    # is decoded with the model as shipped (the rows above)
+    print_trust_model([r for r in rows if r[0]], cfg.denoised_trust)
+    # enrolled: each voice's utterances with its adaptations (plain and denoised)
     with tempfile.TemporaryDirectory(prefix="pga-enrol-") as tmp:
         adapted: list[tuple] = []
-        for voice, path in enrol_voices(objects, owners, tmp).items():
+        for voice, (path, denoised) in enrol_voices(objects, owners, tmp).items():
             mine = [i for i, item in enumerate(spoken) if item[1] == voice]
-            arec = Recognizer(objects, owners, replace(cfg, mllr=path))
+            arec = Recognizer(objects, owners, replace(cfg, mllr=path, denoised_mllr=denoised))
             adapted += _calibration_rows(arec, [spoken[i] for i in mine], [audio[i] for i in mine],
-                                         ("clean",), rng, objects, owners)  # fmt: skip
+                                         ("clean", "noisy"), rng, objects, owners)  # fmt: skip
     _print_centre([r for r in adapted if not r[0]], "adapted", cfg.adapted_score_centre)
-    print_trust_model([r for r in rows if r[0]], cfg.denoised_trust)
+    print("adapted, denoised speech (RecognizerConfig.adapted_denoised_trust):")
+    print_trust_model([r for r in adapted if r[0]], cfg.adapted_denoised_trust)
     return 0
 
 

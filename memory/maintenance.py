@@ -58,7 +58,11 @@ def referenced_blobs(conn: sqlite3.Connection) -> list[tuple[str, int, str]]:
         "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'voice_profiles'"
     ).fetchone()
     if has_voices:
-        sql += " UNION ALL SELECT 'voice profile', user, path FROM voice_profiles"
+        sql += (
+            " UNION ALL SELECT 'voice profile', user, path FROM voice_profiles"
+            " UNION ALL SELECT 'voice profile', user, denoised_path FROM voice_profiles"
+            " WHERE denoised_path IS NOT NULL"
+        )
     return [(str(r[0]), int(r[1]), str(r[2])) for r in conn.execute(sql)]
 
 

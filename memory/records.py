@@ -46,6 +46,7 @@ class VoiceProfileRecord:
     path: str
     created: float
     info: dict[str, Any] = field(default_factory=dict)
+    denoised_path: str | None = None  # the adaptation for denoised speech, if there is one
 
 
 @dataclass(frozen=True)

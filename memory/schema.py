@@ -150,13 +150,15 @@ _V2 = (
 )
 
 # v3: a user's voice profile — the speech recogniser's adaptation to their voice
-# (`memory.voices`, `pga voice enrol`), a file kept as a blob.
+# (`memory.voices`, `pga voice enrol`): a file kept as a blob, and optionally a second one for
+# denoised speech.
 _V3 = (
     """CREATE TABLE voice_profiles (
-        user    INTEGER PRIMARY KEY REFERENCES users(id) ON DELETE CASCADE,
-        path    TEXT NOT NULL UNIQUE,
-        created REAL NOT NULL,
-        info    TEXT NOT NULL DEFAULT '{}' CHECK (json_valid(info))
+        user          INTEGER PRIMARY KEY REFERENCES users(id) ON DELETE CASCADE,
+        path          TEXT NOT NULL UNIQUE,
+        denoised_path TEXT UNIQUE,
+        created       REAL NOT NULL,
+        info          TEXT NOT NULL DEFAULT '{}' CHECK (json_valid(info))
     )""",
 )
 

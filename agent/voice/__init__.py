@@ -90,9 +90,10 @@ def vocabulary_of_memory(memory: Any) -> tuple[list[Any], list[str]]:
     return objects, list(users.values())
 
 
-def voice_profile_of(memory: Any, speaker: str | None) -> str | None:
-    """The file of `speaker`'s voice profile in `memory` (`pga voice enrol`), or None: no
-    such user, no profile, or a profile that is not a valid adaptation (logged; the model as
+def voice_profile_of(memory: Any, speaker: str | None) -> tuple[str, str | None] | None:
+    """The files of `speaker`'s voice profile in `memory` (`pga voice enrol`): the adaptation
+    for speech as it is and the one for denoised speech (None if it has none); None: no such
+    user, no profile, or a profile that is not a valid adaptation (logged; the model as
     shipped is used then)."""
     if memory is None or not speaker:
         return None
@@ -103,16 +104,19 @@ def voice_profile_of(memory: Any, speaker: str | None) -> str | None:
         user = memory.get_user(speaker)
     except UnknownRecordError:
         return None
-    path = memory.voice_profile_path(user.id)
-    if path is None:
+    paths = [memory.voice_profile_path(user.id), memory.voice_profile_path(user.id, True)]
+    if paths[0] is None:
         return None
-    try:
-        check_mllr(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        log.warning("%s's voice profile %s is unusable (%s); recognising without it", speaker,
-                    path, exc)  # fmt: skip
-        return None
-    return str(path)
+    for path in paths:
+        if path is None:
+            continue
+        try:
+            check_mllr(Path(path).read_text())
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            log.warning("%s's voice profile %s is unusable (%s); recognising without it",
+                        speaker, path, exc)  # fmt: skip
+            return None
+    return str(paths[0]), None if paths[1] is None else str(paths[1])
 
 
 def default_recognizer(
@@ -129,10 +133,14 @@ def default_recognizer(
     if memory is not None:
         objects, owners = vocabulary_of_memory(memory)
     profile = voice_profile_of(memory, speaker) if memory is not None else None
+    mllr, denoised = profile if profile is not None else (None, None)
     with _lock:
+        current = None if _recognizer is None else _recognizer.config
         # a memory gives the whole vocabulary, so a new speaker's recogniser starts complete
-        if _recognizer is None or (memory is not None and _recognizer.config.mllr != profile):
-            cfg = replace(RecognizerConfig(), mllr=profile)
+        if current is None or (
+            memory is not None and (current.mllr, current.denoised_mllr) != (mllr, denoised)
+        ):
+            cfg = replace(RecognizerConfig(), mllr=mllr, denoised_mllr=denoised)
             _recognizer = Recognizer(objects or (), owners or (), cfg)
             return _recognizer
     if objects is not None:

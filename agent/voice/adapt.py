@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import struct
+import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -34,6 +35,7 @@ N_PROMPTS = 20  # sentences a person reads for an enrolment
 MIN_RECORDINGS = 5  # fewer aligned recordings than this: no adaptation
 MIN_FRAMES = 500  # [10 ms frames] of aligned speech and silence, at least
 PRIOR = 0.0  # the pull towards the identity (see `_solve`): chosen on held-out voices
+NOISE_SNR_DB = (5.0, 15.0)  # the noisy copies' SNR range (`noisy_copy`)
 
 # the model's front end (feat.params of pocketsphinx's en-us model; fe defaults otherwise)
 _SHIFT, _FRAME, _NFFT, _NFILT, _NCEP = 160, 410, 512, 25, 13
@@ -59,6 +61,7 @@ class Adaptation:
     fit_before: float  # mean acoustic score per frame of the aligned recordings, as shipped
     fit_after: float  # the same with the adaptation (higher is better)
     info: dict[str, Any] = field(default_factory=dict)
+    denoised_mllr: str | None = None  # the transform for denoised speech (`adapt`)
 
     def summary(self) -> dict[str, Any]:
         return {
@@ -405,43 +408,44 @@ def check_mllr(text: str) -> None:
         raise ValueError("the MLLR file holds a number that is not finite")
 
 
-def adapt(
+@dataclass(frozen=True)
+class _Estimate:
+    mllr: str
+    kept: list[tuple[str, np.ndarray]]
+    skipped: list[int]  # indices of the recordings that could not be aligned
+    frames: int
+    fit_before: float
+    fit_after: float
+
+
+def _estimate(
     recordings: Sequence[tuple[str, np.ndarray]],
-    prior: float = PRIOR,
+    prior: float,
     progress: Callable[[int, int], None] | None = None,
-) -> Adaptation:
-    """The adaptation for (text, int16 audio at 16 kHz) recordings of one person.
-
-    Each recording's speech is cut out by the endpointer as for recognition; one that cannot
-    be aligned to its text (a misread prompt, a cut recording) is skipped and named in
-    `Adaptation.skipped`. AdaptationError when fewer than `MIN_RECORDINGS` remain."""
-    import tempfile
-
-    from agent.voice.recognizer import speech_span
-
+) -> _Estimate:
+    """One transform from (words, speech) recordings; those that cannot be aligned are
+    skipped. AdaptationError when too few remain."""
     m = _model()
     stats = [[np.zeros(m.means[f].shape[:2]), np.zeros(m.means[f].shape)] for f in range(_STREAMS)]
     dec = _aligner()
     kept: list[tuple[str, np.ndarray]] = []
-    skipped: list[str] = []
+    skipped: list[int] = []
     frames = 0
     fits: list[float] = []
-    for i, (text, audio) in enumerate(recordings):
-        words = " ".join(str(text).lower().split())
-        pcm = speech_span(np.asarray(audio, dtype=np.int16).reshape(-1))
+    for i, (words, pcm) in enumerate(recordings):
+        if progress is not None:
+            progress(i + 1, len(recordings))
         if not words or len(pcm) < _FRAME:
-            skipped.append(str(text))
+            skipped.append(i)
             continue
         try:
             states, fit = _align_states(dec, pcm, words)
         except (RuntimeError, KeyError):
-            skipped.append(str(text))
+            skipped.append(i)
             continue
         frames += _accumulate(stats, features(cepstra(pcm)), states)
         kept.append((words, pcm))
         fits.append(fit)
-        if progress is not None:
-            progress(i + 1, len(recordings))
     if len(kept) < MIN_RECORDINGS or frames < MIN_FRAMES:
         raise AdaptationError(
             f"{len(kept)} of {len(recordings)} recordings matched their sentences "
@@ -459,9 +463,80 @@ def adapt(
                 fits_after.append(_align_states(after, pcm, words)[1])
             except RuntimeError:
                 fits_after.append(float("nan"))
-    return Adaptation(text, len(kept), tuple(skipped), frames,
-                      float(np.mean(fits)), float(np.nanmean(fits_after)),
-                      {"prior": prior})  # fmt: skip
+    return _Estimate(text, kept, skipped, frames, float(np.mean(fits)),
+                     float(np.nanmean(fits_after)))  # fmt: skip
+
+
+def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
+    """`n` samples of unit-variance 1/f noise."""
+    spectrum = np.fft.rfft(rng.normal(size=n))
+    f = np.fft.rfftfreq(n)
+    f[0] = f[1] if n > 2 else 1.0
+    x = np.fft.irfft(spectrum / np.sqrt(f), n)
+    return x / (x.std() or 1.0)
+
+
+def noisy_copy(pcm: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """`pcm` with pink noise at a random SNR in `NOISE_SNR_DB`, then denoised as the
+    recogniser denoises it: what a noisy room makes of the same speech."""
+    from agent.voice.audio import speech_power, suppress_noise
+    from agent.voice.config import RecognizerConfig
+
+    snr = rng.uniform(*NOISE_SNR_DB)
+    std = math.sqrt(speech_power(pcm) / 10 ** (snr / 10))
+    noisy = pcm.astype(np.float64) + std * pink_noise(pcm.size, rng)
+    noisy = np.clip(np.round(noisy), -32768, 32767).astype(np.int16)
+    cfg = RecognizerConfig()
+    return suppress_noise(noisy, cfg.denoise_over, cfg.denoise_floor)
+
+
+def adapt(
+    recordings: Sequence[tuple[str, np.ndarray]],
+    prior: float = PRIOR,
+    progress: Callable[[int, int], None] | None = None,
+    denoised: bool = True,
+    seed: int = 0,
+) -> Adaptation:
+    """The adaptation for (text, int16 audio at 16 kHz) recordings of one person.
+
+    Each recording's speech is cut out by the endpointer as for recognition; one that cannot
+    be aligned to its text (a misread prompt, a cut recording) is skipped and named in
+    `Adaptation.skipped`. AdaptationError when fewer than `MIN_RECORDINGS` remain. With
+    `denoised`, a second transform for denoised speech is estimated from copies of the same
+    recordings with pink noise added and taken out again (`noisy_copy`, seeded by `seed`): the
+    recogniser subtracts noise from speech under 20 dB SNR, and what that leaves of a voice
+    differs from the voice itself."""
+    from agent.voice.recognizer import speech_span
+
+    given = [
+        (" ".join(str(text).lower().split()), speech_span(np.asarray(a, np.int16).reshape(-1)))
+        for text, a in recordings
+    ]
+    total = len(given) * (2 if denoised else 1)
+
+    def step(offset: int) -> Callable[[int, int], None] | None:
+        if progress is None:
+            return None
+        return lambda done, _n: progress(offset + done, total)
+
+    clean = _estimate(given, prior, step(0))
+    skipped = tuple(str(recordings[i][0]) for i in clean.skipped)
+    info: dict[str, Any] = {"prior": prior}
+    noisy = None
+    if denoised:
+        rng = np.random.default_rng(seed)
+        copies = [(words, noisy_copy(pcm, rng)) for words, pcm in clean.kept]
+        try:
+            noisy = _estimate(copies, prior, step(len(given)))
+        except AdaptationError:
+            noisy = None  # the clean transform alone; denoised speech keeps the model
+        if noisy is not None:
+            info.update(denoised_fit_before=round(noisy.fit_before, 3),
+                        denoised_fit_after=round(noisy.fit_after, 3))  # fmt: skip
+    return Adaptation(
+        clean.mllr, len(clean.kept), skipped, clean.frames, clean.fit_before, clean.fit_after,
+        info, denoised_mllr=None if noisy is None else noisy.mllr,
+    )  # fmt: skip
 
 
 def enrolment_prompts(

@@ -14,6 +14,15 @@ DENOISED_TRUST = TrustModel(
     bias=-0.9772,
     threshold=-0.136761,
 )
+# the same for denoised speech heard with a speaker's adaptation for it (`--calibrate` prints
+# it after "adapted, denoised speech")
+ADAPTED_DENOISED_TRUST = TrustModel(
+    mean=(-2.3717, -4.2121, 1.0534, 2.5575, 1.7646, 4.114, 0.2669),
+    scale=(0.8303, 2.183, 0.832, 0.2961, 0.4347, 1.3686, 0.112),
+    weights=(2.0522, 0.1729, 0.223, -0.3531, 0.7211, 0.7865, -0.0922),
+    bias=-0.6781,
+    threshold=-0.086507,
+)
 
 
 @dataclass(frozen=True)
@@ -42,10 +51,11 @@ class RecognizerConfig:
     # The centre for speech as it is with a speaker's adaptation loaded (`mllr`): adapted, the
     # right sentences fit better and so does off-topic speech of the same voice. Calibrated the
     # same way (`pga bench voice --calibrate`), each voice enrolled from 20 prompts
-    # (`benchmarks.voice.ENROLMENT_SEED`) and its clean held-out utterances decoded with its
-    # adaptation: trusted right 119 of 120, wrong 1, off-topic acted on 6 of 120 (the centre
-    # above would have let 18 through); without the adaptation 99, 6 and 6 of 121.
-    adapted_score_centre: float = -2.9409
+    # (`benchmarks.voice.ENROLMENT_SEED`) and its held-out utterances decoded with its
+    # adaptation: of the clean ones trusted right 119 of 120, wrong 1, off-topic acted on 6 of
+    # 122 (the centre above would have let 18 of 120 through); without the adaptation 99, 6
+    # and 6 of 121.
+    adapted_score_centre: float = -2.949
     score_slope: float = 3.0
     # Denoised utterances are trusted by a logistic model over the alignment's shape instead
     # of the mean score alone (agent/voice/trust.py; None: the mean score and the centre
@@ -56,6 +66,12 @@ class RecognizerConfig:
     # 5, trusting 62 right and 8 wrong. On plain speech the same model did worse than the mean
     # score (95 -> 81 right), so plain speech keeps the mean score.
     denoised_trust: TrustModel | None = DENOISED_TRUST
+    # The same for denoised speech heard with a speaker's adaptation for it (`denoised_mllr`):
+    # fitted by `pga bench voice --calibrate` on the enrolled voices' noisy held-out
+    # utterances, its threshold by the same 5 % rule: trusted right 79 of 120, wrong 9,
+    # off-topic acted on 5 of 118 (without the adaptation 62, 8 and 5 of 119). None: the mean
+    # score and `denoised_score_centre`.
+    adapted_denoised_trust: TrustModel | None = ADAPTED_DENOISED_TRUST
     # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
     # utterance itself ("batch"), not a running estimate carried over from earlier speech, and
     # the FSG search's Viterbi path without the lattice rescoring ("bestpath"), which on these
@@ -103,6 +119,7 @@ class RecognizerConfig:
     # None: the model as shipped): a file in pocketsphinx's MLLR format. Used for speech as it
     # is; denoised speech keeps the model as shipped (docs/voice.md, "Speaker adaptation").
     mllr: str | None = None
+    denoised_mllr: str | None = None  # the same for denoised speech (agent.voice.adapt)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_confidence <= 1.0:

@@ -183,7 +183,7 @@ class Recognizer:
         set_loglevel("FATAL")
         self.config = cfg = config or RecognizerConfig()
 
-        def search(topn: int, adapted: bool):
+        def search(topn: int, mllr: str | None):
             return Decoder(
                 samprate=SAMPLE_RATE,
                 lm=None,
@@ -195,11 +195,11 @@ class Recognizer:
                 wbeam=cfg.beam,
                 topn=topn,
                 loglevel="FATAL",  # "final result does not match the grammar": handled below
-                **(self._adapted() if adapted else {}),
+                **({"mllr": mllr} if mllr else {}),
                 **dict(cfg.decoder_options),
             )
 
-        def aligner(adapted: bool):
+        def aligner(mllr: str | None):
             # Forced alignment for the confidence: its own decoder, with the lattice pass (the
             # segment scores need it) and the same normalisation.
             return Decoder(
@@ -208,21 +208,23 @@ class Recognizer:
                 dither=cfg.dither,
                 cmn=cfg.cmn,
                 loglevel="FATAL",
-                **(self._adapted() if adapted else {}),
+                **({"mllr": mllr} if mllr else {}),
             )
 
         # The grammar search: one for speech as it is, one for denoised speech (and its second
-        # decode) when their `topn` differs (RecognizerConfig.topn) or a speaker's adaptation
-        # is loaded: it was estimated on clean speech, so denoised speech is searched, aligned
-        # and trusted with the model as shipped (docs/voice.md, "Speaker adaptation").
-        adapted = cfg.mllr is not None
-        self._decoder = search(cfg.topn, adapted)
-        self._aligner = aligner(adapted)
-        if not adapted and cfg.denoised_topn == cfg.topn:
+        # decode) when their `topn` or their speaker adaptation differs: a speaker's
+        # adaptation was estimated on clean speech (`mllr`) or on denoised copies of it
+        # (`denoised_mllr`), each used for its own (docs/voice.md, "Speaker adaptation").
+        self._decoder = search(cfg.topn, cfg.mllr)
+        self._aligner = aligner(cfg.mllr)
+        if cfg.denoised_topn == cfg.topn and cfg.denoised_mllr == cfg.mllr:
             self._denoised_decoder = self._decoder
         else:
-            self._denoised_decoder = search(cfg.denoised_topn, False)
-        self._denoised_aligner = aligner(False) if adapted else self._aligner
+            self._denoised_decoder = search(cfg.denoised_topn, cfg.denoised_mllr)
+        if cfg.denoised_mllr == cfg.mllr:
+            self._denoised_aligner = self._aligner
+        else:
+            self._denoised_aligner = aligner(cfg.denoised_mllr)
         self._lm: object | None = None  # the general-LM decoder, made on first need
         self._lock = threading.RLock()
         self._added: dict[str, str] = {}  # words given pronunciations at run time
@@ -231,10 +233,6 @@ class Recognizer:
         self.vocabulary: Vocabulary | None = None
         self.grammar: Grammar | None = None
         self.update_vocabulary(objects, owners)
-
-    def _adapted(self) -> dict[str, str]:
-        """The decoder option that loads the speaker's adaptation, if there is one."""
-        return {"mllr": str(self.config.mllr)} if self.config.mllr is not None else {}
 
     # -- vocabulary --------------------------------------------------------------------------
     def update_vocabulary(self, objects: Iterable[NamedObject], owners: Iterable[str] = ()) -> bool:
@@ -336,10 +334,13 @@ class Recognizer:
                 centre = cfg.adapted_score_centre
             else:
                 centre = cfg.score_centre
+            trust = cfg.denoised_trust
+            if cfg.denoised_mllr is not None:  # adapted: its own model (same calibration)
+                trust = cfg.adapted_denoised_trust
             if score is None:
                 confidence = 0.0
-            elif denoised and cfg.denoised_trust is not None:
-                confidence = cfg.denoised_trust.confidence(features)
+            elif denoised and trust is not None:
+                confidence = trust.confidence(features)
             else:
                 confidence = 1.0 / (1.0 + math.exp(-cfg.score_slope * (score - centre)))
             kept = None if features is None else tuple(float(f) for f in features)
@@ -387,7 +388,7 @@ class Recognizer:
         if self._lm is None:
             self._lm = Decoder(
                 samprate=SAMPLE_RATE, dither=self.config.dither, loglevel="FATAL",
-                **self._adapted(),
+                **({"mllr": self.config.mllr} if self.config.mllr else {}),
             )  # fmt: skip
         lm = self._lm
         lm.start_utt()  # type: ignore[attr-defined]

@@ -5,6 +5,7 @@ the memory per user and reach the recogniser, and bad recordings or files are re
 from __future__ import annotations
 
 import shutil
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -15,7 +16,7 @@ from agent.cli import main
 from agent.intents import KnownObject
 from agent.voice import adapt
 from agent.voice.audio import pad, to_wav_bytes
-from memory import Memory
+from memory import Memory, UnknownRecordError
 
 needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="no espeak-ng")
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "memory_v1"
@@ -69,7 +70,9 @@ def test_the_front_end_computes_what_pocketsphinx_decodes() -> None:
 
     theirs, ours = words("raw"), words("cep")
     assert [w[0] for w in theirs] == [w[0] for w in ours]
-    assert all(abs(a[1] - b[1]) <= 1 and abs(a[2] - b[2]) <= 1 for a, b in zip(theirs, ours))
+    assert all(
+        abs(a[1] - b[1]) <= 1 and abs(a[2] - b[2]) <= 1 for a, b in zip(theirs, ours, strict=True)
+    )
     total = sum(w[3] for w in theirs), sum(w[3] for w in ours)
     assert abs(total[0] - total[1]) <= 0.05 * abs(total[0]), total
 
@@ -89,7 +92,7 @@ def test_an_identity_transform_loads_and_changes_nothing(tmp_path: Path) -> None
     ["", "hello", "1\n3\n13\n1 2 3\n", "2\n3\n" + "0 " * 600, "nan " * 600],
 )
 def test_what_is_not_an_adaptation_is_refused(text: str) -> None:
-    with pytest.raises(ValueError, match="MLLR|number"):
+    with pytest.raises(ValueError, match=r"MLLR|number"):
         adapt.check_mllr(text)
     with pytest.raises(ValueError):
         adapt.check_mllr(adapt.mllr_text([(np.eye(13), np.full(13, np.nan))] * 3))
@@ -112,6 +115,10 @@ def test_an_enrolment_fits_the_voice_better_on_sentences_it_did_not_read(enrolle
     adaptation, prompts = enrolled
     assert adaptation.recordings == 10 and not adaptation.skipped
     assert adaptation.fit_after > adaptation.fit_before
+    assert adaptation.denoised_mllr is not None
+    adapt.check_mllr(adaptation.denoised_mllr)
+    info = adaptation.summary()
+    assert info["denoised_fit_after"] > info["denoised_fit_before"]
     others = ["where is my wallet", "bring me the pills i take at night", "get sam's mobile"]
     assert not set(others) & set(prompts)
     import tempfile
@@ -127,6 +134,40 @@ def test_an_enrolment_fits_the_voice_better_on_sentences_it_did_not_read(enrolle
             assert after.text == text, after
             assert before.score is not None and after.score is not None
             assert after.score > before.score + 0.3, (text, before.score, after.score)
+
+
+@needs_espeak
+def test_the_denoised_adaptation_fits_noisy_speech_better(enrolled) -> None:
+    """White noise at 10 dB SNR (the copies it was estimated on had pink noise)."""
+    import tempfile
+
+    from agent.voice import Recognizer, RecognizerConfig
+    from agent.voice.audio import add_noise
+
+    adaptation, _ = enrolled
+    assert adaptation.denoised_mllr is not None
+    with tempfile.NamedTemporaryFile("w", suffix=".mllr") as fh:
+        fh.write(adaptation.denoised_mllr)
+        fh.flush()
+        cfg = RecognizerConfig(fallback_lm=False, recheck_over=None)
+        base = Recognizer(KNOWN, OWNERS, cfg)
+        mine = Recognizer(KNOWN, OWNERS, replace(cfg, denoised_mllr=fh.name))
+        gains = []
+        for i, text in enumerate(["where is my wallet", "bring me the pills i take at night"]):
+            audio = add_noise(spoken(text, speed=160, seed=200 + i), 10.0, np.random.default_rng(i))
+            before, after = base.transcribe(audio), mine.transcribe(audio)
+            assert before.denoised and after.denoised
+            if before.text == after.text == text:
+                assert before.score is not None and after.score is not None
+                gains.append(after.score - before.score)
+        assert gains and all(g > 0 for g in gains), gains
+
+
+def test_pink_noise_has_more_power_low_than_high() -> None:
+    x = adapt.pink_noise(16000, np.random.default_rng(0))
+    assert x.std() == pytest.approx(1.0)
+    power = np.abs(np.fft.rfft(x)) ** 2
+    assert power[10:100].mean() > 10 * power[4000:8000].mean()
 
 
 @needs_espeak
@@ -162,21 +203,33 @@ def mem_dir(tmp_path: Path) -> Path:
 def test_a_profile_is_kept_replaced_exported_and_deleted(mem_dir: Path, tmp_path: Path) -> None:
     with Memory.open(mem_dir) as mem:
         anna = mem.get_user("Anna")
-        first = mem.set_voice_profile(anna.id, b"one", {"recordings": 20})
-        first_file = mem_dir / first.path
-        second = mem.set_voice_profile(anna.id, b"two")
-        assert not first_file.exists(), "the replaced profile's file is removed"
+        first = mem.set_voice_profile(anna.id, b"one", {"recordings": 20}, denoised=b"one-d")
+        first_files = [mem_dir / first.path, mem_dir / str(first.denoised_path)]
+        assert all(f.exists() for f in first_files)
+        second = mem.set_voice_profile(anna.id, b"two", denoised=b"two-d")
+        assert not any(f.exists() for f in first_files), "the replaced profile's files go"
         assert mem.voice_profile_path(anna.id).read_bytes() == b"two"  # type: ignore[union-attr]
+        assert mem.voice_profile_path(anna.id, denoised=True).read_bytes() == b"two-d"  # type: ignore[union-attr]
         assert [p.path for p in mem.voice_profiles()] == [second.path]
-        with pytest.raises(ValueError):
-            mem.set_voice_profile(anna.id, b"")
+        for empty in ((b"", None), (b"x", b"")):
+            with pytest.raises(ValueError):
+                mem.set_voice_profile(anna.id, *empty)
+        with pytest.raises(UnknownRecordError):
+            mem.set_voice_profile(999, b"x")
         archive = mem.export(tmp_path / "anna.tar.gz")
         assert mem.check() == []
         assert mem.delete_voice_profile(anna.id)
         assert not mem.delete_voice_profile(anna.id)
-        assert mem.voice_profile(anna.id) is None and not (mem_dir / second.path).exists()
+        assert mem.voice_profile(anna.id) is None
+        assert not (mem_dir / second.path).exists()
+        assert not (mem_dir / str(second.denoised_path)).exists()
+        only = mem.set_voice_profile(anna.id, b"three")
+        assert only.denoised_path is None and mem.voice_profile_path(anna.id, True) is None
     with Memory.import_(archive, tmp_path / "imported") as copy:
-        assert copy.voice_profile_path(copy.get_user("Anna").id).read_bytes() == b"two"
+        anna_id = copy.get_user("Anna").id
+        assert copy.voice_profile_path(anna_id).read_bytes() == b"two"  # type: ignore[union-attr]
+        assert copy.voice_profile_path(anna_id, True).read_bytes() == b"two-d"  # type: ignore[union-attr]
+        assert copy.check() == []
 
 
 def test_each_speaker_is_heard_with_their_own_profile(mem_dir: Path, caplog) -> None:
@@ -186,17 +239,22 @@ def test_each_speaker_is_heard_with_their_own_profile(mem_dir: Path, caplog) -> 
     with Memory.open(mem_dir) as mem:
         anna = mem.get_user("Anna")
         bob = mem.ensure_user("Bob")
-        mem.set_voice_profile(anna.id, identity.encode())
-        mem.set_voice_profile(bob.id, b"not an adaptation")
-        path = str(mem.voice_profile_path(anna.id))
-        assert voice.voice_profile_of(mem, "Anna") == path
-        assert voice.voice_profile_of(mem, "anna") == path  # names as people type them
+        mem.set_voice_profile(anna.id, identity.encode(), denoised=identity.encode())
+        mem.set_voice_profile(bob.id, identity.encode(), denoised=b"not an adaptation")
+        carl = mem.ensure_user("Carl")
+        mem.set_voice_profile(carl.id, identity.encode())
+        paths = (str(mem.voice_profile_path(anna.id)), str(mem.voice_profile_path(anna.id, True)))
+        assert voice.voice_profile_of(mem, "Anna") == paths
+        assert voice.voice_profile_of(mem, "anna") == paths  # names as people type them
+        assert voice.voice_profile_of(mem, "Carl") == (str(mem.voice_profile_path(carl.id)), None)
         assert voice.voice_profile_of(mem, "Nobody") is None
         assert voice.voice_profile_of(mem, "Bob") is None  # unusable: logged, not used
         assert "unusable" in caplog.text
-        assert voice.default_recognizer(memory=mem, speaker="Anna").config.mllr == path
-        assert voice.default_recognizer(memory=mem, speaker="Bob").config.mllr is None
-        assert voice.default_recognizer(memory=mem, speaker="Anna").config.mllr == path
+        cfg = voice.default_recognizer(memory=mem, speaker="Anna").config
+        assert (cfg.mllr, cfg.denoised_mllr) == paths
+        cfg = voice.default_recognizer(memory=mem, speaker="Bob").config
+        assert (cfg.mllr, cfg.denoised_mllr) == (None, None)
+        assert voice.default_recognizer(memory=mem, speaker="Anna").config.mllr == paths[0]
 
 
 def test_push_to_talk_and_remote_audio_pass_the_speaker_on(monkeypatch) -> None:
@@ -267,9 +325,10 @@ def test_enrol_from_recordings_then_status_and_forget(mem_dir: Path, tmp_path: P
     assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
     assert "Anna: enrolled" in capsys.readouterr().out
     with Memory.open(mem_dir) as mem:
-        path = mem.voice_profile_path(mem.get_user("Anna").id)
-        assert path is not None
-        adapt.check_mllr(path.read_text())
+        for denoised in (False, True):
+            path = mem.voice_profile_path(mem.get_user("Anna").id, denoised)
+            assert path is not None
+            adapt.check_mllr(path.read_text())
     assert main(["voice", "forget", "--user", "Anna", "--memory", str(mem_dir)]) == 0
     assert "Deleted Anna's voice profile" in capsys.readouterr().out
     assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
