@@ -480,7 +480,8 @@ def main(argv: Sequence[str]) -> int:
             profiles = enrol_voices(objects, owners, tmp)
             metrics["enrolment_s_per_voice"] = round((time.perf_counter() - t0) / len(VOICES), 2)
             recs = {
-                v: Recognizer(objects, owners, replace(cfg, mllr=p)) for v, p in profiles.items()
+                v: Recognizer(objects, owners, replace(cfg, mllr=p, denoised_mllr=d))
+                for v, (p, d) in profiles.items()
             }
             enrolled_rows, enrolled_oog = _decode_rows(
                 cases, recs.__getitem__, np.random.default_rng(args.seed + 1), objects, owners
