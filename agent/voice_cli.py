@@ -193,7 +193,8 @@ def _enrol(args: argparse.Namespace) -> int:
           f"recordings ({s['frames'] / 100:.0f} s); the model fits them "
           f"{s['fit_before']} -> {s['fit_after']} per frame (higher is better).")  # fmt: skip
     if adaptation.skipped:
-        print(f"Skipped {len(adaptation.skipped)} that did not match their sentence: "
+        print(f"Skipped {len(adaptation.skipped)} I could not match to their sentence (misread, "
+              "cut off, or one the aligner could not follow): "
               + "; ".join(repr(t) for t in adaptation.skipped))  # fmt: skip
     return 0
 

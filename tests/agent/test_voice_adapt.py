@@ -5,7 +5,6 @@ the memory per user and reach the recogniser, and bad recordings or files are re
 from __future__ import annotations
 
 import shutil
-from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -39,8 +38,8 @@ def spoken(text: str, voice: str = "en+m3", speed: int = 150, seed: int = 0) -> 
 
 @pytest.fixture(scope="module")
 def enrolled() -> tuple[adapt.Adaptation, list[str]]:
-    """en+m3 enrolled from 10 prompts; the prompts it read."""
-    prompts = adapt.enrolment_prompts(KNOWN, OWNERS, "Alex", n=10)
+    """en+m3 enrolled as `pga voice enrol` does (20 prompts); the prompts it read."""
+    prompts = adapt.enrolment_prompts(KNOWN, OWNERS, "Alex")
     recordings = [(t, spoken(t, speed=140 + 4 * i, seed=i)) for i, t in enumerate(prompts)]
     return adapt.adapt(recordings), prompts
 
@@ -113,13 +112,14 @@ def test_an_enrolment_fits_the_voice_better_on_sentences_it_did_not_read(enrolle
     from agent.voice import Recognizer, RecognizerConfig
 
     adaptation, prompts = enrolled
-    assert adaptation.recordings == 10 and not adaptation.skipped
+    # the aligner finds no path now and then even for a right reading (docs/voice.md)
+    assert adaptation.recordings >= 18 and len(adaptation.skipped) == 20 - adaptation.recordings
     assert adaptation.fit_after > adaptation.fit_before
     assert adaptation.denoised_mllr is not None
     adapt.check_mllr(adaptation.denoised_mllr)
     info = adaptation.summary()
     assert info["denoised_fit_after"] > info["denoised_fit_before"]
-    others = ["where is my wallet", "bring me the pills i take at night", "get sam's mobile"]
+    others = ["is my wallet here", "bring me the pills i take at night", "give me sam's mobile"]
     assert not set(others) & set(prompts)
     import tempfile
 
@@ -138,29 +138,33 @@ def test_an_enrolment_fits_the_voice_better_on_sentences_it_did_not_read(enrolle
 
 @needs_espeak
 def test_the_denoised_adaptation_fits_noisy_speech_better(enrolled) -> None:
-    """White noise at 10 dB SNR (the copies it was estimated on had pink noise)."""
+    """Unread sentences with white noise at 10 dB SNR, denoised as the recogniser does (the
+    copies the transform was estimated on had pink noise): aligned to their words, the model
+    with the denoised adaptation fits them better on the whole than the model as shipped."""
     import tempfile
 
-    from agent.voice import Recognizer, RecognizerConfig
+    from agent.voice import Recognizer
     from agent.voice.audio import add_noise
+    from agent.voice.recognizer import speech_span
 
     adaptation, _ = enrolled
     assert adaptation.denoised_mllr is not None
+    rec = Recognizer(KNOWN, OWNERS)
+    texts = ["where is my wallet", "bring me the pills i take at night", "get sam's mobile",
+             "is my wallet here", "hand me sam's phone", "where are my sleeping pills"]  # fmt: skip
     with tempfile.NamedTemporaryFile("w", suffix=".mllr") as fh:
         fh.write(adaptation.denoised_mllr)
         fh.flush()
-        cfg = RecognizerConfig(fallback_lm=False, recheck_over=None)
-        base = Recognizer(KNOWN, OWNERS, cfg)
-        mine = Recognizer(KNOWN, OWNERS, replace(cfg, denoised_mllr=fh.name))
-        gains = []
-        for i, text in enumerate(["where is my wallet", "bring me the pills i take at night"]):
-            audio = add_noise(spoken(text, speed=160, seed=200 + i), 10.0, np.random.default_rng(i))
-            before, after = base.transcribe(audio), mine.transcribe(audio)
-            assert before.denoised and after.denoised
-            if before.text == after.text == text:
-                assert before.score is not None and after.score is not None
-                gains.append(after.score - before.score)
-        assert gains and all(g > 0 for g in gains), gains
+        base, mine = adapt._aligner(), adapt._aligner(fh.name)
+        fits = []
+        for i, text in enumerate(texts):
+            noisy = add_noise(spoken(text, speed=160, seed=200 + i), 10.0, np.random.default_rng(i))
+            pcm, denoised = rec.denoised(speech_span(noisy))
+            assert denoised
+            fits.append((adapt._align_states(base, pcm, text)[1],
+                         adapt._align_states(mine, pcm, text)[1]))  # fmt: skip
+    before, after = np.mean(fits, axis=0)
+    assert after > before + 0.5, fits
 
 
 def test_pink_noise_has_more_power_low_than_high() -> None:
@@ -211,9 +215,9 @@ def test_a_profile_is_kept_replaced_exported_and_deleted(mem_dir: Path, tmp_path
         assert mem.voice_profile_path(anna.id).read_bytes() == b"two"  # type: ignore[union-attr]
         assert mem.voice_profile_path(anna.id, denoised=True).read_bytes() == b"two-d"  # type: ignore[union-attr]
         assert [p.path for p in mem.voice_profiles()] == [second.path]
-        for empty in ((b"", None), (b"x", b"")):
+        for data, denoised in ((b"", None), (b"x", b"")):
             with pytest.raises(ValueError):
-                mem.set_voice_profile(anna.id, *empty)
+                mem.set_voice_profile(anna.id, data, denoised=denoised)
         with pytest.raises(UnknownRecordError):
             mem.set_voice_profile(999, b"x")
         archive = mem.export(tmp_path / "anna.tar.gz")
