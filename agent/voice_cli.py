@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+MAX_NAME = 200  # characters, as the memory allows
+
 
 def add_parsers(sub: argparse._SubParsersAction) -> None:
     voice = sub.add_parser(
@@ -34,7 +36,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         return p
 
     prompts = sub_parser("prompts", help="the sentences to read for an enrolment")
-    prompts.add_argument("--out", help="write them to this folder, one NAME.txt each")
+    prompts.add_argument("--out", help="write them to this new folder, one NN.txt each")
     prompts.add_argument("--count", type=int, default=None, help="how many (default 20)")
     prompts.set_defaults(func=_prompts)
     enrol = sub_parser("enrol", help="make (or replace) a voice profile")
@@ -43,7 +45,12 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         help="a folder of NAME.wav files, each with NAME.txt holding what was said "
         "(default: read the prompts into the microphone)",
     )
-    enrol.add_argument("--count", type=int, default=None, help="prompts to read (default 20)")
+    enrol.add_argument(
+        "--count", type=int, default=None, help="prompts to read into the microphone (default 20)"
+    )
+    enrol.add_argument(
+        "--add-user", action="store_true", help="add --user to the memory if it is not there yet"
+    )
     enrol.set_defaults(func=_enrol)
     sub_parser("status", user=False, help="who has a voice profile").set_defaults(func=_status)
     sub_parser("forget", help="delete a voice profile").set_defaults(func=_forget)
@@ -55,14 +62,35 @@ def _open(args: argparse.Namespace):
     return open_existing(args)
 
 
-def _user(mem, name: str):
-    """The user, added if the memory does not know them yet (their things come later)."""
+def _name(args: argparse.Namespace) -> str:
+    """--user, checked before any work is done."""
+    from skills.errors import PgaError
+
+    name = " ".join(str(args.user).split())
+    if not name:
+        raise PgaError("--user must name someone, e.g. --user Alex")
+    if len(name) > MAX_NAME:
+        raise PgaError(f"--user is {len(name)} characters long; a name has at most {MAX_NAME}")
+    return name
+
+
+def _known_user(mem, name: str, add: bool = False):
+    """The memory's user `name`, or None when they are not there and may be added (`add`:
+    the caller adds them with what it stores); PgaError listing who is known otherwise (a
+    typo must not make a new person)."""
     from memory import UnknownRecordError
+    from skills.errors import PgaError
 
     try:
         return mem.get_user(name)
     except UnknownRecordError:
-        return mem.ensure_user(name)
+        if add:
+            return None
+        known = ", ".join(u.name for u in mem.list_users()) or "nobody yet"
+        raise PgaError(
+            f"{name} is not in this memory (it knows: {known}); check the spelling, or pass "
+            "--add-user to add them"
+        ) from None
 
 
 def _count(args: argparse.Namespace) -> int:
@@ -80,40 +108,49 @@ def _prompt_list(mem, user: str, n: int) -> list[str]:
     from agent.voice.adapt import enrolment_prompts
 
     objects, owners = vocabulary_of_memory(mem)
-    return enrolment_prompts(objects, owners, user, n)
+    prompts = enrolment_prompts(objects, owners, user, n)
+    if len(prompts) < n:
+        print(f"(only {len(prompts)} different sentences can be made from this memory's "
+              "names)", file=sys.stderr)  # fmt: skip
+    return prompts
 
 
 def _prompts(args: argparse.Namespace) -> int:
     from skills.errors import PgaError
 
-    n = _count(args)
+    name, n = _name(args), _count(args)
     with _open(args) as mem:
-        prompts = _prompt_list(mem, args.user, n)
-    if args.out:
-        out = Path(args.out)
-        if out.exists() and any(out.iterdir()):
-            raise PgaError(f"{out} is not empty: give a new folder for the prompts")
+        prompts = _prompt_list(mem, name, n)
+    if not args.out:
+        for i, text in enumerate(prompts, 1):
+            print(f"{i:2d}. {text}")
+        return 0
+    out = Path(args.out).expanduser()
+    try:
+        if out.exists() and (not out.is_dir() or any(out.iterdir())):
+            raise PgaError(f"{out} is not a new, empty folder: give one for the prompts")
         out.mkdir(parents=True, exist_ok=True)
         for i, text in enumerate(prompts, 1):
             (out / f"{i:02d}.txt").write_text(text + "\n")
-        print(f"wrote {len(prompts)} prompts to {out}/ — record each as NN.wav beside its "
-              f"NN.txt, then: pga voice enrol --user {args.user} --recordings {out}")  # fmt: skip
-        return 0
-    for i, text in enumerate(prompts, 1):
-        print(f"{i:2d}. {text}")
+    except OSError as exc:
+        raise PgaError(f"cannot write the prompts to {out}: {exc.strerror or exc}") from None
+    print(
+        f"wrote {len(prompts)} prompts to {out}/ — record each as NN.wav beside its NN.txt "
+        f"(16-bit WAV, any rate), then: pga voice enrol --user {name} --recordings {out}"
+    )
     return 0
 
 
-def read_recordings(folder: str | Path) -> list[tuple[str, np.ndarray]]:
-    """(text, int16 audio at 16 kHz) of each NAME.wav in `folder` with a NAME.txt beside it;
-    PgaError, saying which file, for anything unreadable."""
-    from agent.voice.audio import SAMPLE_RATE, AudioError, read_wav
+def read_recordings(folder: str | Path) -> list[tuple[str, np.ndarray, str]]:
+    """(text, int16 audio at 16 kHz, file name) of each NAME.wav in `folder` with a NAME.txt
+    beside it; PgaError, saying which file, for anything unreadable."""
+    from agent.voice.audio import AudioError, read_wav
     from skills.errors import PgaError
 
-    root = Path(folder)
+    root = Path(folder).expanduser()
     if not root.is_dir():
         raise PgaError(f"{root} is not a folder of recordings (NAME.wav with NAME.txt)")
-    wavs = sorted(root.glob("*.wav"))
+    wavs = sorted(p for p in root.iterdir() if p.suffix.lower() == ".wav" and p.is_file())
     if not wavs:
         raise PgaError(f"no .wav files in {root}: record each prompt as NAME.wav beside NAME.txt")
     out = []
@@ -128,100 +165,125 @@ def read_recordings(folder: str | Path) -> list[tuple[str, np.ndarray]]:
         if not text:
             raise PgaError(f"{txt} is empty: it should hold the sentence spoken in {wav.name}")
         try:
-            audio = read_wav(wav)
+            audio = read_wav(wav)  # converted to 16 kHz mono
         except AudioError as exc:
             raise PgaError(f"cannot use {wav}: {exc}") from None
-        assert SAMPLE_RATE == 16000  # read_wav converts to it
-        out.append((text, audio))
+        out.append((text, audio, wav.name))
     return out
 
 
-def _record_prompts(prompts: list[str]) -> list[tuple[str, np.ndarray]]:
-    """Each prompt shown, then the person's next utterance from the microphone."""
+def _record_prompts(prompts: list[str]) -> list[tuple[str, np.ndarray, str]]:
+    """Each prompt shown, then the person's next utterance from the microphone (NoMicrophone
+    before the first prompt when there is none)."""
     from agent.voice.endpoint import segments
-    from agent.voice.listen import microphone_chunks
+    from agent.voice.listen import microphone_chunks, open_microphone
 
+    open_microphone()  # no microphone: say so before showing anything to read
     out = []
-    print("Read each sentence aloud when it appears, in your normal voice; a pause ends it.")
+    print("Read each sentence aloud when it appears, in your normal voice; a pause ends it. "
+          "Ctrl+C stops.")  # fmt: skip
     chunks = microphone_chunks()  # a generator: closing it closes the microphone
-    utterances = segments(chunks)
-    for i, text in enumerate(prompts, 1):
-        print(f"\n{i:2d}/{len(prompts)}  {text}", flush=True)
-        audio = next(utterances, None)
-        if audio is None:
-            break
-        out.append((text, audio))
-        print("     ✓", flush=True)
-    chunks.close()  # type: ignore[attr-defined]
+    try:
+        utterances = segments(chunks)
+        for i, text in enumerate(prompts, 1):
+            print(f"\n{i:2d}/{len(prompts)}  {text}", flush=True)
+            audio = next(utterances, None)
+            if audio is None:
+                break
+            out.append((text, audio, f"sentence {i}"))
+            print("     ✓", flush=True)
+    finally:
+        chunks.close()  # type: ignore[attr-defined]
     return out
 
 
 def _enrol(args: argparse.Namespace) -> int:
-    from agent.voice.adapt import AdaptationError, adapt
+    from agent.voice import vocabulary_of_memory
+    from agent.voice.adapt import AdaptationError, adapt, recogniser_check
     from agent.voice.listen import NoMicrophone
     from skills.errors import PgaError
 
+    name = _name(args)
+    if args.recordings and args.count is not None:
+        raise PgaError("--count is for reading into the microphone; with --recordings every "
+                       "recording in the folder is used")  # fmt: skip
     with _open(args) as mem:
+        user = _known_user(mem, name, add=args.add_user)  # None: added below, on success
+        speaker = name if user is None else user.name
         if args.recordings:
             recordings = read_recordings(args.recordings)
         else:
-            prompts = _prompt_list(mem, args.user, _count(args))
+            prompts = _prompt_list(mem, speaker, _count(args))
             try:
                 recordings = _record_prompts(prompts)
-            except NoMicrophone as exc:
+            except NoMicrophone:
                 raise PgaError(
-                    f"{exc}: record the prompts elsewhere (`pga voice prompts --user "
-                    f"{args.user} --out DIR`) and give them with --recordings DIR"
+                    "no microphone found: record the prompts elsewhere (`pga voice prompts "
+                    f"--user {speaker} --out DIR`) and give them with --recordings DIR"
                 ) from None
+        objects, owners = vocabulary_of_memory(mem)
+        files = [r[2] for r in recordings]
 
-        def progress(done: int, total: int) -> None:
-            print(f"\rfitting your voice: {done}/{total} recordings", end="", file=sys.stderr)
+        def progress(phase: str, done: int, total: int) -> None:
+            print(f"\rfitting {phase}: {done}/{total} recordings   ", end="", file=sys.stderr)
 
         try:
-            adaptation = adapt(recordings, progress=progress)
+            adaptation = adapt([(t, a) for t, a, _ in recordings], progress=progress,
+                               heard=recogniser_check(objects, owners))  # fmt: skip
         except AdaptationError as exc:
             print(file=sys.stderr)
-            raise PgaError(f"no voice profile made: {exc}") from None
+            why = "".join(f"\n  {files[i]}: {reason}" for i, reason in exc.skipped.items())
+            raise PgaError(f"no voice profile made: {exc}.{why}\nRead each sentence as it is "
+                           "written, in a quiet room, and try again.") from None  # fmt: skip
         print(file=sys.stderr)
-        user = _user(mem, args.user)
-        had = mem.voice_profile(user.id) is not None
+        had = user is not None and mem.voice_profile(user.id) is not None
         denoised = adaptation.denoised_mllr
-        mem.set_voice_profile(user.id, adaptation.mllr.encode(), adaptation.summary(),
-                              None if denoised is None else denoised.encode())  # fmt: skip
+        with mem.transaction():  # a new user only with their profile
+            user = user or mem.ensure_user(name)
+            mem.set_voice_profile(user.id, adaptation.mllr.encode(), adaptation.summary(),
+                                  None if denoised is None else denoised.encode())  # fmt: skip
     s = adaptation.summary()
     print(f"{'Replaced' if had else 'Made'} {user.name}'s voice profile from {s['recordings']} "
-          f"recordings ({s['frames'] / 100:.0f} s); the model fits them "
-          f"{s['fit_before']} -> {s['fit_after']} per frame (higher is better).")  # fmt: skip
-    if adaptation.skipped:
-        print(f"Skipped {len(adaptation.skipped)} I could not match to their sentence (misread, "
-              "cut off, or one the aligner could not follow): "
-              + "; ".join(repr(t) for t in adaptation.skipped))  # fmt: skip
+          f"recordings ({s['frames'] / 100:.0f} s). How well the model fits them (log-"
+          f"likelihood per 10 ms, higher is better): {s['fit_before']:.1f} before, "
+          f"{s['fit_after']:.1f} now.")  # fmt: skip
+    if denoised is None:
+        print("Noisy rooms keep the model as shipped: too little of the recordings survived "
+              "noise to adapt it for them.")  # fmt: skip
+    if adaptation.skipped_why:
+        why = adaptation.skipped_why
+        print(f"Not used ({len(why)}):" + "".join(f"\n  {files[i]}: {w}" for i, w in why.items()))
     return 0
 
 
 def _status(args: argparse.Namespace) -> int:
     import datetime as dt
 
+    from agent.voice import voice_profile_of
+
     with _open(args) as mem:
         users = {u.id: u.name for u in mem.list_users()}
         profiles = mem.voice_profiles()
+        usable = {p.user_id: voice_profile_of(mem, users.get(p.user_id)) for p in profiles}
     if not profiles:
         print("no voice profiles yet (`pga voice enrol --user NAME` makes one)")
     for p in profiles:
         when = dt.datetime.fromtimestamp(p.created).strftime("%Y-%m-%d %H:%M")
+        state = "" if usable[p.user_id] else " — UNUSABLE (damaged file): enrol again"
         print(f"{users.get(p.user_id, '?')}: enrolled {when} from "
-              f"{p.info.get('recordings', '?')} recordings")  # fmt: skip
+              f"{p.info.get('recordings', '?')} recordings{state}")  # fmt: skip
     return 0
 
 
 def _forget(args: argparse.Namespace) -> int:
     from memory import UnknownRecordError
 
+    name = _name(args)
     with _open(args) as mem:
         try:
-            user = mem.get_user(args.user)
+            user = mem.get_user(name)
         except UnknownRecordError:
-            print(f"{args.user} has no voice profile")
+            print(f"{name} is not in this memory, so has no voice profile")
             return 0
         gone = mem.delete_voice_profile(user.id)
     print(f"Deleted {user.name}'s voice profile." if gone else f"{user.name} has no voice profile")

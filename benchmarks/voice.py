@@ -189,11 +189,12 @@ def enrol_voices(
     from pathlib import Path
 
     from agent.voice import synthesize
-    from agent.voice.adapt import adapt
+    from agent.voice.adapt import adapt, recogniser_check
     from agent.voice.audio import pad
 
     out: dict[str, tuple[str, str | None]] = {}
     rng = np.random.default_rng(ENROLMENT_SEED)
+    check = recogniser_check(objects, owners)  # as `pga voice enrol` checks each recording
     for i, voice in enumerate(VOICES):
         recordings = []
         for text in enrolment_prompts_for(objects, owners, ENROLMENT_SEED + i):
@@ -201,7 +202,7 @@ def enrol_voices(
                     PAD_BEFORE_S, PAD_AFTER_S)  # fmt: skip
             x = np.clip(x.astype(np.float64) + rng.normal(0.0, 2.0, x.size), -32768, 32767)
             recordings.append((text, x.astype(np.int16)))
-        adaptation = adapt(recordings, seed=ENROLMENT_SEED + i)
+        adaptation = adapt(recordings, seed=ENROLMENT_SEED + i, heard=check)
         path = Path(folder) / f"{voice.replace('+', '_')}.mllr"
         path.write_text(adaptation.mllr)
         denoised = None
@@ -211,7 +212,7 @@ def enrol_voices(
         out[voice] = (str(path), None if denoised is None else str(denoised))
         s = adaptation.summary()
         print(f"  enrolled {voice}: {s['recordings']} recordings, fit {s['fit_before']} -> "
-              f"{s['fit_after']}")  # fmt: skip
+              f"{s['fit_after']}, not used: {adaptation.skipped_why}")  # fmt: skip
     return out
 
 
@@ -534,7 +535,9 @@ def main(argv: Sequence[str]) -> int:
         f"{len(oog)} off-topic utterances not acted on. *_enrolled*: the same utterances with "
         "each voice enrolled first (`pga voice enrol`: the 20 prompts of "
         "`agent.voice.adapt.enrolment_prompts`, its own prompt seed, read once clean) and heard "
-        "with its adaptation; denoised speech is heard with the model as shipped. Synthetic "
+        "with its voice profile: one transform for speech as it is, one for denoised speech "
+        "(estimated on pink-noise copies of the enrolment; the benchmark's noise is white). "
+        "Synthetic "
         "speech is far easier than real voices: these numbers are an upper bound for a person "
         "at a microphone."
     )

@@ -75,6 +75,8 @@ __all__ = [
 log = logging.getLogger(__name__)
 _lock = threading.Lock()
 _recognizer: Recognizer | None = None
+MAX_RECOGNIZERS = 3  # one per voice profile in use (about 90 MB each), the latest kept
+_by_profile: dict[tuple[str | None, str | None], Recognizer] = {}
 _speaker: Speaker | None = None
 
 
@@ -140,9 +142,15 @@ def default_recognizer(
         if current is None or (
             memory is not None and (current.mllr, current.denoised_mllr) != (mllr, denoised)
         ):
-            cfg = replace(RecognizerConfig(), mllr=mllr, denoised_mllr=denoised)
-            _recognizer = Recognizer(objects or (), owners or (), cfg)
-            return _recognizer
+            key = (mllr, denoised)
+            cached = _by_profile.pop(key, None)  # speakers taking turns: no rebuild each time
+            if cached is None:
+                cfg = replace(RecognizerConfig(), mllr=mllr, denoised_mllr=denoised)
+                cached = Recognizer(objects or (), owners or (), cfg)
+            _by_profile[key] = cached  # the most recent last
+            while len(_by_profile) > MAX_RECOGNIZERS:
+                _by_profile.pop(next(iter(_by_profile)))
+            _recognizer = cached
     if objects is not None:
         objs = list(objects)
         people = list(owners) if owners is not None else sorted({o.owner for o in objs})

@@ -12,8 +12,13 @@ cepstral mean, deltas) are recomputed here with the same front end (`cepstra`, a
 pocketsphinx's `fe_sigproc.c` / `fe_noise.c` defaults for this model: 25 filters 130-6800 Hz,
 DCT-II, lifter 22); each frame's posterior over its senone's 128 Gaussians per stream gives
 the occupancies, and each row of the transform is the weighted least-squares solution of
-Leggetter & Woodland (1995) with diagonal covariances, pulled towards the identity by
-`prior` (a share of the statistics' own weight) so that a few sentences cannot run away.
+Leggetter & Woodland (1995) with diagonal covariances. `prior` can pull it towards the
+identity (a share of the statistics' own weight); it is 0 by default, since 20 prompts give
+some 4,000 frames for 546 numbers (a pull has not been tried on held-out voices). Silence frames
+count like speech (the transform is global, and silence carries the microphone too).
+
+A second transform for denoised speech comes from noisy copies of the same recordings (see
+`adapt`); a voice profile is the two files (`memory.voices`).
 """
 
 from __future__ import annotations
@@ -34,8 +39,10 @@ from agent.voice.audio import SAMPLE_RATE
 N_PROMPTS = 20  # sentences a person reads for an enrolment
 MIN_RECORDINGS = 5  # fewer aligned recordings than this: no adaptation
 MIN_FRAMES = 500  # [10 ms frames] of aligned speech and silence, at least
-PRIOR = 0.0  # the pull towards the identity (see `_solve`): chosen on held-out voices
+PRIOR = 0.0  # the pull towards the identity (see `_solve`); none by default
 NOISE_SNR_DB = (5.0, 15.0)  # the noisy copies' SNR range (`noisy_copy`)
+_DETERMINERS = ("my", "the", "a", "an", "your", "our", "his", "her", "their")
+MAX_MISMATCH = 0.5  # a recording heard with more of its words wrong than this is skipped
 
 # the model's front end (feat.params of pocketsphinx's en-us model; fe defaults otherwise)
 _SHIFT, _FRAME, _NFFT, _NFILT, _NCEP = 160, 410, 512, 25, 13
@@ -47,7 +54,12 @@ _SENSCR_SHIFT = 10  # mixture weights are stored >> this
 
 
 class AdaptationError(ValueError):
-    """The recordings cannot give an adaptation (too few, or none matches its text)."""
+    """The recordings cannot give an adaptation (too few match their text, or too short);
+    `skipped`: index of each recording not used -> why."""
+
+    def __init__(self, message: str, skipped: dict[int, str] | None = None) -> None:
+        super().__init__(message)
+        self.skipped = dict(skipped or {})
 
 
 @dataclass(frozen=True)
@@ -62,6 +74,7 @@ class Adaptation:
     fit_after: float  # the same with the adaptation (higher is better)
     info: dict[str, Any] = field(default_factory=dict)
     denoised_mllr: str | None = None  # the transform for denoised speech (`adapt`)
+    skipped_why: dict[int, str] = field(default_factory=dict)  # index -> why not used
 
     def summary(self) -> dict[str, Any]:
         return {
@@ -411,60 +424,90 @@ def check_mllr(text: str) -> None:
 @dataclass(frozen=True)
 class _Estimate:
     mllr: str
-    kept: list[tuple[str, np.ndarray]]
-    skipped: list[int]  # indices of the recordings that could not be aligned
+    kept: list[tuple[int, str, np.ndarray]]  # (index, words, speech) of the recordings used
+    skipped: dict[int, str]  # index -> why it was not used
     frames: int
     fit_before: float
     fit_after: float
 
 
+def word_mismatch(heard: str, said: str) -> float:
+    """Word error rate of `heard` against `said` (edits / words said)."""
+    a, b = said.split(), heard.split()
+    row = list(range(len(b) + 1))
+    for i, wa in enumerate(a, 1):
+        prev, row[0] = row[0], i
+        for j, wb in enumerate(b, 1):
+            prev, row[j] = row[j], min(row[j] + 1, row[j - 1] + 1, prev + (wa != wb))
+    return row[len(b)] / max(1, len(a))
+
+
 def _estimate(
     recordings: Sequence[tuple[str, np.ndarray]],
     prior: float,
+    heard: Callable[[np.ndarray, str], str | None] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> _Estimate:
-    """One transform from (words, speech) recordings; those that cannot be aligned are
-    skipped. AdaptationError when too few remain."""
+    """One transform from (words, speech) recordings; those that cannot be aligned to their
+    words, or that `heard` hears as something else, are skipped. AdaptationError when too few
+    remain."""
     m = _model()
     stats = [[np.zeros(m.means[f].shape[:2]), np.zeros(m.means[f].shape)] for f in range(_STREAMS)]
     dec = _aligner()
-    kept: list[tuple[str, np.ndarray]] = []
-    skipped: list[int] = []
+    kept: list[tuple[int, str, np.ndarray]] = []
+    skipped: dict[int, str] = {}
     frames = 0
-    fits: list[float] = []
+    fits: dict[int, float] = {}
     for i, (words, pcm) in enumerate(recordings):
         if progress is not None:
             progress(i + 1, len(recordings))
-        if not words or len(pcm) < _FRAME:
-            skipped.append(i)
+        if not words:
+            skipped[i] = "no sentence given"
+            continue
+        if len(pcm) < _FRAME:
+            skipped[i] = "no speech in it"
+            continue
+        got = heard(pcm, words) if heard is not None else None
+        if got is not None and word_mismatch(got, words) > MAX_MISMATCH:
+            skipped[i] = f"heard as {got!r}" if got else "heard nothing clear in it"
             continue
         try:
             states, fit = _align_states(dec, pcm, words)
         except (RuntimeError, KeyError):
-            skipped.append(i)
+            skipped[i] = "could not be aligned to its sentence"
             continue
         frames += _accumulate(stats, features(cepstra(pcm)), states)
-        kept.append((words, pcm))
-        fits.append(fit)
-    if len(kept) < MIN_RECORDINGS or frames < MIN_FRAMES:
+        kept.append((i, words, pcm))
+        fits[i] = fit
+    if len(kept) < MIN_RECORDINGS:
         raise AdaptationError(
-            f"{len(kept)} of {len(recordings)} recordings matched their sentences "
-            f"({frames / 100:.1f} s of speech); at least {MIN_RECORDINGS} are needed — read "
-            "each sentence as it is written, in a quiet room"
+            f"{len(kept)} of {len(recordings)} recordings matched their sentences; at least "
+            f"{MIN_RECORDINGS} are needed",
+            skipped,
+        )
+    if frames < MIN_FRAMES:
+        raise AdaptationError(
+            f"the {len(kept)} recordings hold {frames / 100:.1f} s of speech; at least "
+            f"{MIN_FRAMES / 100:.0f} s are needed — read more of the prompts, or longer ones",
+            skipped,
         )
     text = mllr_text(_solve(stats, prior))
     with tempfile.NamedTemporaryFile("w", suffix=".mllr") as fh:
         fh.write(text)
         fh.flush()
         after = _aligner(fh.name)
-        fits_after = []
-        for words, pcm in kept:
+        fits_after: dict[int, float] = {}
+        for i, words, pcm in kept:
             try:
-                fits_after.append(_align_states(after, pcm, words)[1])
+                fits_after[i] = _align_states(after, pcm, words)[1]
             except RuntimeError:
-                fits_after.append(float("nan"))
-    return _Estimate(text, kept, skipped, frames, float(np.mean(fits)),
-                     float(np.nanmean(fits_after)))  # fmt: skip
+                continue
+    both = [i for i in fits_after if i in fits]  # before and after over the same recordings
+    before = (
+        float(np.mean([fits[i] for i in both])) if both else float(np.mean(list(fits.values())))
+    )
+    after_fit = float(np.mean([fits_after[i] for i in both])) if both else before
+    return _Estimate(text, kept, skipped, frames, before, after_fit)
 
 
 def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -490,53 +533,79 @@ def noisy_copy(pcm: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return suppress_noise(noisy, cfg.denoise_over, cfg.denoise_floor)
 
 
+def speech_of(audio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The speech of a recording as the recogniser cuts it out, with quiet around it first
+    (a file that starts with the first word leaves the endpointer no pre-roll, and the
+    aligner no silence to start from)."""
+    from agent.voice.audio import pad
+    from agent.voice.recognizer import speech_span
+
+    x = np.asarray(audio, dtype=np.int16).reshape(-1)
+    return speech_span(pad(x, 0.3, 0.45, level=2.0, rng=rng))
+
+
 def adapt(
     recordings: Sequence[tuple[str, np.ndarray]],
     prior: float = PRIOR,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
     denoised: bool = True,
     seed: int = 0,
+    heard: Callable[[np.ndarray, str], str | None] | None = None,
 ) -> Adaptation:
     """The adaptation for (text, int16 audio at 16 kHz) recordings of one person.
 
-    Each recording's speech is cut out by the endpointer as for recognition; one that cannot
-    be aligned to its text (a misread prompt, a cut recording) is skipped and named in
-    `Adaptation.skipped`. AdaptationError when fewer than `MIN_RECORDINGS` remain. With
-    `denoised`, a second transform for denoised speech is estimated from copies of the same
-    recordings with pink noise added and taken out again (`noisy_copy`, seeded by `seed`): the
-    recogniser subtracts noise from speech under 20 dB SNR, and what that leaves of a voice
-    differs from the voice itself."""
-    from agent.voice.recognizer import speech_span
+    Each recording's speech is cut out by the endpointer as for recognition. One is skipped,
+    with the reason in `Adaptation.skipped`, when it cannot be aligned to its text (a cut
+    recording, silence, a sentence far from what was said) or when `heard(speech, words)` (the
+    recogniser as shipped, `recogniser_check`; None: it cannot judge) hears more than half its
+    words differently — a misread prompt, or a text that belongs to another recording.
+    AdaptationError when fewer than `MIN_RECORDINGS` remain.
+    With `denoised`, a second transform for denoised speech is estimated from copies of the
+    same recordings with pink noise added and taken out again (`noisy_copy`, seeded by
+    `seed`): the recogniser subtracts noise from speech under 20 dB SNR, and what that leaves
+    of a voice differs from the voice itself. `progress(phase, done, total)`."""
+    rng = np.random.default_rng(seed)
+    given = [(" ".join(str(text).lower().split()), speech_of(a, rng)) for text, a in recordings]
 
-    given = [
-        (" ".join(str(text).lower().split()), speech_span(np.asarray(a, np.int16).reshape(-1)))
-        for text, a in recordings
-    ]
-    total = len(given) * (2 if denoised else 1)
+    def step(phase: str) -> Callable[[int, int], None] | None:
+        return None if progress is None else (lambda done, n: progress(phase, done, n))
 
-    def step(offset: int) -> Callable[[int, int], None] | None:
-        if progress is None:
-            return None
-        return lambda done, _n: progress(offset + done, total)
-
-    clean = _estimate(given, prior, step(0))
-    skipped = tuple(str(recordings[i][0]) for i in clean.skipped)
+    clean = _estimate(given, prior, heard, step("your voice"))
     info: dict[str, Any] = {"prior": prior}
     noisy = None
     if denoised:
-        rng = np.random.default_rng(seed)
-        copies = [(words, noisy_copy(pcm, rng)) for words, pcm in clean.kept]
+        copies = [(words, noisy_copy(pcm, rng)) for _i, words, pcm in clean.kept]
         try:
-            noisy = _estimate(copies, prior, step(len(given)))
+            noisy = _estimate(copies, prior, None, step("your voice in noise"))
         except AdaptationError:
             noisy = None  # the clean transform alone; denoised speech keeps the model
         if noisy is not None:
             info.update(denoised_fit_before=round(noisy.fit_before, 3),
                         denoised_fit_after=round(noisy.fit_after, 3))  # fmt: skip
     return Adaptation(
-        clean.mllr, len(clean.kept), skipped, clean.frames, clean.fit_before, clean.fit_after,
-        info, denoised_mllr=None if noisy is None else noisy.mllr,
+        clean.mllr, len(clean.kept), tuple(str(recordings[i][0]) for i in clean.skipped),
+        clean.frames, clean.fit_before, clean.fit_after, info,
+        denoised_mllr=None if noisy is None else noisy.mllr,
+        skipped_why=dict(clean.skipped),
     )  # fmt: skip
+
+
+def recogniser_check(
+    objects: Sequence[Any], owners: Sequence[str]
+) -> Callable[[np.ndarray, str], str | None]:
+    """`adapt`'s check that a recording is its sentence: what the recogniser as shipped hears
+    in it, over the memory's grammar (None for a sentence that grammar does not have: it
+    could not hear it)."""
+    from agent.voice.config import RecognizerConfig
+    from agent.voice.recognizer import Recognizer
+
+    rec = Recognizer(objects, owners, RecognizerConfig(fallback_lm=False))
+
+    def heard(speech: np.ndarray, words: str) -> str | None:
+        assert rec.grammar is not None
+        return rec.transcribe(speech).text if rec.grammar.accepts(words) else None
+
+    return heard
 
 
 def enrolment_prompts(
@@ -552,7 +621,7 @@ def enrolment_prompts(
     names = [(getattr(o, "owner", speaker), t) for o in objects for t in o.texts()]
     if not names:
         names = [(speaker, t) for t in TEACHABLE_NAMES]
-    others = [o for o in owners if o.lower() != speaker.lower()] or ["sam"]
+    others = [o for o in owners if o.lower() != speaker.lower()]  # for "{owner} here"
     # mostly the commands with a name in them (more words, the names), one in five another
     # kind; no renames (they repeat a name)
     shorter = [k for k in COMMAND_FORMS if k not in ("teach", "inspect", "fetch", "rename")]
@@ -563,13 +632,20 @@ def enrolment_prompts(
         kind = ("fetch", "inspect", "teach", "fetch", "other")[len(prompts) % 5]
         if kind == "other":
             kind = str(rng.choice(shorter))
-        form = str(rng.choice(COMMAND_FORMS[kind]))
+        forms = [f for f in COMMAND_FORMS[kind] if others or "{owner}" not in f]
+        if not forms:
+            continue
+        form = str(rng.choice(forms))
         owner, name = names[int(rng.integers(len(names)))]
-        det = "my" if str(owner).lower() == speaker.lower() else f"{str(owner).lower()}'s"
-        phrase = f"{det} {phrase_of(name)}"
-        owner_word = str(rng.choice(others)).lower()
-        text = form.replace("{obj}", phrase).replace("{new}", phrase)
-        text = text.replace("{owner}", owner_word).replace("{mine}", "mine")
+        words = phrase_of(name).split()
+        if words and (words[0] in _DETERMINERS or words[0].endswith("'s")):
+            phrase = " ".join(words)  # "my purse", "the brown wallet": it has its own
+        else:
+            det = "my" if str(owner).lower() == speaker.lower() else f"{str(owner).lower()}'s"
+            phrase = " ".join([det, *words])
+        text = form.replace("{obj}", phrase).replace("{new}", phrase).replace("{mine}", "mine")
+        if "{owner}" in text:
+            text = text.replace("{owner}", phrase_of(str(rng.choice(others))))
         if text not in prompts:
             prompts.append(text)
     return prompts

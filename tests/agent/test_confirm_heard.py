@@ -125,6 +125,7 @@ def test_remote_audio_heard_unsurely_is_confirmed_by_the_agent() -> None:
     server = RemoteServer.__new__(RemoteServer)
     server.agent = Agent()  # type: ignore[assignment]
     server.transcribe = lambda wav: SimpleNamespace(text="get my keys", ok=True, unsure=True)
+    server._own_transcriber = False  # a given transcriber: called with the WAV only
     server._reply = lambda query, payload: answers.append(payload)  # type: ignore[method-assign]
     request = SimpleNamespace(text=None, wav=b"RIFF", id="7", unsure=False)
     item = SimpleNamespace(request=request, user="Sam", query=None, received=time.monotonic())
@@ -159,12 +160,19 @@ def test_pga_say_audio_heard_unsurely_asks_and_stops(monkeypatch, tmp_path, caps
             return [Reply("Did you say “get my keys”?", asks=True)]
 
     heard = Transcript("get my keys", 0.6, True)  # trusted, under confirm_below
-    monkeypatch.setattr(agent.voice, "transcribe_wav", lambda path, memory=None: heard)
+    speakers: list = []
+
+    def transcribe_wav(path, memory=None, speaker=None):
+        speakers.append(speaker)  # whose voice profile to use
+        return heard
+
+    monkeypatch.setattr(agent.voice, "transcribe_wav", transcribe_wav)
     monkeypatch.setattr(agent.service, "AgentService", Service)
     args = argparse.Namespace(text=None, audio="x.wav", memory=str(tmp_path / "m"),
                               household="demo", connect=None, user=None)  # fmt: skip
     assert _say(args) == 0
     assert said == [("get my keys", True)]
+    assert speakers == ["Alex"]  # the demo household's speaker, as the agent will assume
     out = capsys.readouterr().out
     assert "Did you say" in out and 'type it: pga say "get my keys"' in out
 

@@ -337,3 +337,94 @@ def test_enrol_from_recordings_then_status_and_forget(mem_dir: Path, tmp_path: P
     assert "Deleted Anna's voice profile" in capsys.readouterr().out
     assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
     assert "no voice profiles yet" in capsys.readouterr().out
+    new = ["voice", "enrol", "--user", "Bob", "--recordings", str(out), "--memory", str(mem_dir)]
+    assert main([*new, "--add-user"]) == 0
+    assert "Made Bob's voice profile" in capsys.readouterr().out
+    with Memory.open(mem_dir) as mem:
+        assert mem.voice_profile(mem.get_user("Bob").id) is not None
+
+
+# -- what a new user's review found -----------------------------------------------------------
+def test_names_with_their_own_determiner_get_no_second_one() -> None:
+    own = [KnownObject(1, "Anna", "my purse"), KnownObject(2, "Anna", "the brown wallet")]
+    prompts = adapt.enrolment_prompts(own, ["Anna"], "Anna", n=30)
+    assert prompts and not any(w in p for p in prompts for w in ("my my", "my the", "'s my"))
+    assert not any("sam" in p for p in prompts), "no made-up people when nobody else is known"
+
+
+@needs_espeak
+def test_a_recording_heard_as_another_sentence_is_not_used(enrolled) -> None:
+    """Texts shifted by one against their recordings (a folder renumbered, an endpointer that
+    split a sentence): the recogniser's check keeps them out of the estimate."""
+    _, prompts = enrolled
+    long = [p for p in prompts if len(p.split()) >= 4][:8]
+    audio = [spoken(t, seed=i) for i, t in enumerate(long)]
+    shifted = [(long[(i + 1) % len(long)], a) for i, a in enumerate(audio)]
+    check = adapt.recogniser_check(KNOWN, OWNERS)
+    with pytest.raises(adapt.AdaptationError) as err:
+        adapt.adapt(shifted, heard=check, denoised=False)
+    assert len(err.value.skipped) >= len(long) - adapt.MIN_RECORDINGS + 1
+    assert all("heard" in why or "aligned" in why for why in err.value.skipped.values())
+    right = adapt.adapt(list(zip(long, audio, strict=True)), heard=check, denoised=False)
+    assert right.recordings >= len(long) - 1
+
+
+@needs_espeak
+def test_a_file_that_starts_with_the_first_word_is_still_used() -> None:
+    """espeak-ng's WAVs start speaking at once: without quiet before it the aligner failed on
+    every "remember this as …"."""
+    from agent.voice import synthesize
+
+    texts = [
+        "remember this as my wallet", "remember this as sam's phone", "get my wallet",
+        "where is my wallet", "bring me sam's phone", "remember this as my sleeping pills",
+    ]  # fmt: skip
+    result = adapt.adapt([(t, synthesize(t, "en-us", 160)) for t in texts], denoised=False)
+    assert result.recordings == len(texts), result.skipped_why
+
+
+def test_who_enrols_is_checked_before_any_work(mem_dir: Path, tmp_path: Path, capsys) -> None:
+    rec = tmp_path / "none"  # never read: the name is refused first
+    base = ["voice", "enrol", "--memory", str(mem_dir), "--recordings", str(rec)]
+    for user, says in (("", "must name someone"), ("   ", "must name someone"),
+                       ("x" * 300, "at most 200"), ("Ana", "not in this memory")):  # fmt: skip
+        assert main([*base, "--user", user]) == 2
+        assert says in capsys.readouterr().err
+    assert main([*base, "--user", "Anna", "--count", "6"]) == 2
+    assert "--count is for reading into the microphone" in capsys.readouterr().err
+    assert main([*base, "--user", "Bob", "--add-user"]) == 2  # added only once it works
+    assert "is not a folder of recordings" in capsys.readouterr().err
+    with Memory.open(mem_dir) as mem:
+        assert [u.name for u in mem.list_users()] == ["Anna"] and mem.voice_profiles() == []
+
+
+def test_prompts_out_refuses_what_is_not_a_new_folder(mem_dir: Path, tmp_path: Path,
+                                                     capsys) -> None:  # fmt: skip
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    base = ["voice", "prompts", "--user", "Anna", "--memory", str(mem_dir), "--out"]
+    assert main([*base, str(afile)]) == 2
+    assert "not a new, empty folder" in capsys.readouterr().err
+    assert main([*base, "/proc/no/such"]) == 2
+    assert "cannot write the prompts" in capsys.readouterr().err
+    assert afile.read_text() == "x"
+
+
+def test_status_flags_a_damaged_profile(mem_dir: Path, capsys) -> None:
+    with Memory.open(mem_dir) as mem:
+        mem.set_voice_profile(mem.get_user("Anna").id, b"garbage")
+    assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
+    assert "UNUSABLE" in capsys.readouterr().out
+
+
+def test_speakers_taking_turns_reuse_their_recognisers(mem_dir: Path) -> None:
+    import agent.voice as voice
+
+    identity = adapt.mllr_text([(np.eye(13), np.zeros(13))] * 3)
+    with Memory.open(mem_dir) as mem:
+        mem.set_voice_profile(mem.get_user("Anna").id, identity.encode())
+        mem.ensure_user("Bob")
+        anna = voice.default_recognizer(memory=mem, speaker="Anna")
+        bob = voice.default_recognizer(memory=mem, speaker="Bob")
+        assert bob is not anna and bob.config.mllr is None
+        assert voice.default_recognizer(memory=mem, speaker="Anna") is anna
