@@ -17,11 +17,11 @@ DENOISED_TRUST = TrustModel(
 # the same for denoised speech heard with a speaker's adaptation for it (`--calibrate` prints
 # it after "adapted, denoised speech")
 ADAPTED_DENOISED_TRUST = TrustModel(
-    mean=(-2.3717, -4.2121, 1.0534, 2.5575, 1.7646, 4.114, 0.2669),
-    scale=(0.8303, 2.183, 0.832, 0.2961, 0.4347, 1.3686, 0.112),
-    weights=(2.0522, 0.1729, 0.223, -0.3531, 0.7211, 0.7865, -0.0922),
-    bias=-0.6781,
-    threshold=-0.086507,
+    mean=(-2.39, -4.2483, 1.0717, 2.5709, 1.7546, 4.0696, 0.2626),
+    scale=(0.8681, 2.2794, 0.8739, 0.3106, 0.4526, 1.4001, 0.1144),
+    weights=(2.0995, 0.184, 0.3211, -0.456, 0.7271, 0.8205, 0.0892),
+    bias=-0.6831,
+    threshold=-0.271097,
 )
 
 
@@ -52,10 +52,10 @@ class RecognizerConfig:
     # right sentences fit better and so does off-topic speech of the same voice. Calibrated the
     # same way (`pga bench voice --calibrate`), each voice enrolled from 20 prompts
     # (`benchmarks.voice.ENROLMENT_SEED`) and its held-out utterances decoded with its
-    # adaptation: of the clean ones trusted right 119 of 120, wrong 1, off-topic acted on 6 of
+    # adaptation: of the clean ones trusted right 119 of 120, wrong 0, off-topic acted on 6 of
     # 122 (the centre above would have let 18 of 120 through); without the adaptation 99, 6
     # and 6 of 121.
-    adapted_score_centre: float = -2.949
+    adapted_score_centre: float = -2.8247
     score_slope: float = 3.0
     # Denoised utterances are trusted by a logistic model over the alignment's shape instead
     # of the mean score alone (agent/voice/trust.py; None: the mean score and the centre
@@ -68,7 +68,7 @@ class RecognizerConfig:
     denoised_trust: TrustModel | None = DENOISED_TRUST
     # The same for denoised speech heard with a speaker's adaptation for it (`denoised_mllr`):
     # fitted by `pga bench voice --calibrate` on the enrolled voices' noisy held-out
-    # utterances, its threshold by the same 5 % rule: trusted right 79 of 120, wrong 9,
+    # utterances, its threshold by the same 5 % rule: trusted right 78 of 120, wrong 10,
     # off-topic acted on 5 of 118 (without the adaptation 62, 8 and 5 of 119). None: the mean
     # score and `denoised_score_centre`.
     adapted_denoised_trust: TrustModel | None = ADAPTED_DENOISED_TRUST
