@@ -258,7 +258,7 @@ def calibrate() -> int:
     for denoised, configured in ((False, cfg.score_centre), (True, cfg.denoised_score_centre)):
         _print_centre([r for r in rows if r[0] == denoised],
                       "denoised" if denoised else "plain", configured)  # fmt: skip
-    print_trust_model([r for r in rows if r[0]], cfg.denoised_trust)
+    base_wrong = print_trust_model([r for r in rows if r[0]], cfg.denoised_trust)
     # enrolled: each voice's utterances with its adaptations (plain and denoised)
     with tempfile.TemporaryDirectory(prefix="pga-enrol-") as tmp:
         adapted: list[tuple] = []
@@ -268,8 +268,11 @@ def calibrate() -> int:
             adapted += _calibration_rows(arec, [spoken[i] for i in mine], [audio[i] for i in mine],
                                          ("clean", "noisy"), rng, objects, owners)  # fmt: skip
     _print_centre([r for r in adapted if not r[0]], "adapted", cfg.adapted_score_centre)
-    print("adapted, denoised speech (RecognizerConfig.adapted_denoised_trust):")
-    print_trust_model([r for r in adapted if r[0]], cfg.adapted_denoised_trust)
+    # a voice profile must not make the robot act on more misheard commands than the model
+    # as shipped does: the threshold is also held to the configured model's wrong count
+    print(f"adapted, denoised speech (RecognizerConfig.adapted_denoised_trust; at most "
+          f"{base_wrong} trusted wrong, as without a profile):")  # fmt: skip
+    print_trust_model([r for r in adapted if r[0]], cfg.adapted_denoised_trust, base_wrong)
     return 0
 
 
@@ -313,12 +316,14 @@ def _print_centre(rs: list[tuple], what: str, configured: float) -> None:
         )
 
 
-def print_trust_model(rows: list, configured: Any) -> None:
+def print_trust_model(rows: list, configured: Any, max_wrong: int | None = None) -> int:
     """Fit `agent.voice.trust.TrustModel` on the denoised rows of `calibrate` (right against
     everything else), its threshold the lowest at which at most `MAX_OFF_TOPIC_ACTED` of the
     off-topic ones are acted on — of those the second decode heard the same, when the
-    recogniser rechecks (`RecognizerConfig.recheck_over`); print it as
-    `RecognizerConfig.denoised_trust` takes it, and what it and the configured model trust."""
+    recogniser rechecks (`RecognizerConfig.recheck_over`) — and, with `max_wrong`, at which
+    at most that many commands are trusted wrong; print it as `RecognizerConfig` takes it,
+    and what it and the configured model trust. Returns how many commands the configured
+    model trusts wrong."""
     from dataclasses import replace
 
     from agent.voice.trust import fit
@@ -332,12 +337,21 @@ def print_trust_model(rows: list, configured: Any) -> None:
     scored = [r for r in fitted if r[5]]  # the ones a confidence is computed for
     off = [model.score(np.array(r[4])) for r in scored if r[1]]
     n_off = sum(r[1] for r in rows)
-    model = replace(model, threshold=centre_for(off, unscored=n_off - len(off)))
+    threshold = centre_for(off, unscored=n_off - len(off))
+    if max_wrong is not None:  # no more misheard commands acted on than that
+        wrong = sorted((model.score(np.array(r[4])) for r in scored if not r[1] and not r[2]),
+                       reverse=True)  # fmt: skip
+        if len(wrong) > max_wrong:
+            threshold = max(threshold, wrong[max_wrong] + 1e-6)
+    model = replace(model, threshold=threshold)
+    wrong_configured = 0
     for name, m in (("fitted", model), ("configured", configured)):
         if m is None:
             print(f"denoised trust model {name}: none")
             continue
         trusted = [r for r in scored if m.confidence(np.array(r[4])) >= 0.5]
+        if name == "configured":
+            wrong_configured = sum(not r[2] and not r[1] for r in trusted)
         print(
             f"denoised trust model {name}: {sum(not r[1] for r in rows)} commands, trusted "
             f"right {sum(r[2] for r in trusted)}, trusted wrong "
@@ -350,6 +364,7 @@ def print_trust_model(rows: list, configured: Any) -> None:
         f"TrustModel(mean={model.mean}, scale={model.scale},\n"
         f"           weights={model.weights}, bias={model.bias}, threshold={threshold})"
     )
+    return wrong_configured
 
 
 def _decode_rows(
