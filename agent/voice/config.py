@@ -21,7 +21,7 @@ ADAPTED_DENOISED_TRUST = TrustModel(
     scale=(0.8681, 2.2794, 0.8739, 0.3106, 0.4526, 1.4001, 0.1144),
     weights=(2.0995, 0.184, 0.3211, -0.456, 0.7271, 0.8205, 0.0892),
     bias=-0.6831,
-    threshold=-0.271097,
+    threshold=-0.038669,
 )
 
 
@@ -68,8 +68,10 @@ class RecognizerConfig:
     denoised_trust: TrustModel | None = DENOISED_TRUST
     # The same for denoised speech heard with a speaker's adaptation for it (`denoised_mllr`):
     # fitted by `pga bench voice --calibrate` on the enrolled voices' noisy held-out
-    # utterances, its threshold by the same 5 % rule: trusted right 78 of 120, wrong 10,
-    # off-topic acted on 5 of 118 (without the adaptation 62, 8 and 5 of 119). None: the mean
+    # utterances, its threshold by the same 5 % rule and held to the shipped model's count of
+    # misheard commands trusted (8: a profile must not make the robot act on more of them):
+    # trusted right 78 of 120, wrong 8, off-topic acted on 4 of 118 (without the cap 78, 10
+    # and 5; without the adaptation 62, 8 and 5 of 119). None: the mean
     # score and `denoised_score_centre`.
     adapted_denoised_trust: TrustModel | None = ADAPTED_DENOISED_TRUST
     # Each utterance is decoded whole once it has ended: cepstral mean normalisation over the
