@@ -23,8 +23,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         "voice",
         help="your voice profile: the recogniser adapted to how you speak",
         description="Teach the speech recogniser your voice: read a few sentences aloud once "
-        "(`pga voice enrol`), and `pga chat --voice`, push-to-talk and `pga say --audio` hear "
-        "you with that adaptation from then on. Nothing leaves this machine.",
+        "(`pga voice enrol`), and `pga chat --voice`, push-to-talk, `pga say --audio` and "
+        "remote audio hear you with that adaptation from then on. Nothing leaves this machine.",
     )
     vsub = voice.add_subparsers(dest="voice_command", required=True, metavar="WHAT")
 

@@ -16,6 +16,9 @@ is asked about first ("Did you say …?"): counted as right or wrong as above, a
 without asking (the arm moved or the memory changed wrongly).
 Latency: from the last chunk fed (the end of the endpointer's tail) to the final hypothesis.
 Speech outside the grammar ("play some music") is decoded too: the share rejected is reported.
+
+Then the same again with each voice enrolled (`enrol_voices`, as `pga voice enrol` does it) and
+heard with its voice profile: the `*_enrolled` metrics (`--no-enrol` skips them).
 """
 
 from __future__ import annotations
@@ -237,7 +240,10 @@ def calibrate() -> int:
     """`pga bench voice --calibrate`: decode the held-out commands and off-topic phrases,
     clean and at 10 dB SNR, and print for plain and denoised utterances the centre
     (`centre_for`) and how many commands it trusts right and wrong, beside the configured
-    centre's. Reproduces the comment of `RecognizerConfig.score_centre`."""
+    centre's. Reproduces the comment of `RecognizerConfig.score_centre`. Then, with each voice
+    enrolled, the same for adapted speech: `adapted_score_centre`, and the trust model for
+    adapted denoised speech (`adapted_denoised_trust`), its threshold also held to the shipped
+    model's count of misheard commands trusted."""
     from dataclasses import replace
 
     from agent.voice import Recognizer, RecognizerConfig, synthesize

@@ -1,8 +1,9 @@
 """Voice profiles: a person's speaker adaptation of the speech recogniser (`pga voice enrol`).
 
-One per user, its file (pocketsphinx's MLLR text, `agent.voice.adapt`) kept as a blob like a
-model checkpoint, so backup, export and import carry it; replacing or deleting it removes the
-old file after the commit.
+One per user: its files (pocketsphinx's MLLR text, `agent.voice.adapt`: one for speech as it
+is, optionally one for denoised speech) kept as blobs like a model checkpoint, so backup,
+export and import carry them; replacing or deleting a profile removes the old files after the
+commit.
 """
 
 from __future__ import annotations

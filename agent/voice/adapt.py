@@ -68,7 +68,7 @@ class Adaptation:
 
     mllr: str
     recordings: int  # recordings used
-    skipped: tuple[str, ...]  # texts whose recording could not be aligned to them
+    skipped: tuple[str, ...]  # texts of the recordings not used (`skipped_why` says why)
     frames: int
     fit_before: float  # mean acoustic score per frame of the aligned recordings, as shipped
     fit_after: float  # the same with the adaptation (higher is better)
@@ -555,7 +555,7 @@ def adapt(
     """The adaptation for (text, int16 audio at 16 kHz) recordings of one person.
 
     Each recording's speech is cut out by the endpointer as for recognition. One is skipped,
-    with the reason in `Adaptation.skipped`, when it cannot be aligned to its text (a cut
+    with the reason in `Adaptation.skipped_why`, when it cannot be aligned to its text (a cut
     recording, silence, a sentence far from what was said) or when `heard(speech, words)` (the
     recogniser as shipped, `recogniser_check`; None: it cannot judge) hears more than half its
     words differently — a misread prompt, or a text that belongs to another recording.

@@ -53,8 +53,8 @@ class RecognizerConfig:
     # same way (`pga bench voice --calibrate`), each voice enrolled from 20 prompts
     # (`benchmarks.voice.ENROLMENT_SEED`) and its held-out utterances decoded with its
     # adaptation: of the clean ones trusted right 119 of 120, wrong 0, off-topic acted on 6 of
-    # 122 (the centre above would have let 18 of 120 through); without the adaptation 99, 6
-    # and 6 of 121.
+    # 122; without the adaptation (`score_centre`) 99, 6 and 6 of 121. Adapted speech needs
+    # its own centre: in the first calibration the plain one let 18 of 120 off-topic through.
     adapted_score_centre: float = -2.8247
     score_slope: float = 3.0
     # Denoised utterances are trusted by a logistic model over the alignment's shape instead
@@ -118,10 +118,11 @@ class RecognizerConfig:
     # -1),)
     decoder_options: tuple[tuple[str, float | int | bool | str], ...] = ()
     # A speaker's adaptation of the acoustic model (agent.voice.adapt, `pga voice enrol`;
-    # None: the model as shipped): a file in pocketsphinx's MLLR format. Used for speech as it
-    # is; denoised speech keeps the model as shipped (docs/voice.md, "Speaker adaptation").
+    # None: the model as shipped): a file in pocketsphinx's MLLR format, for speech as it is;
+    # `denoised_mllr` is the profile's transform for denoised speech (None: denoised speech is
+    # heard with the model as shipped). docs/voice.md, "Speaker adaptation".
     mllr: str | None = None
-    denoised_mllr: str | None = None  # the same for denoised speech (agent.voice.adapt)
+    denoised_mllr: str | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_confidence <= 1.0:
