@@ -61,6 +61,8 @@ IDLE_PROMPT = "say something — “this is my sleeping pills”, “bring me my
 BUSY_PROMPT = "the robot is working — type stop or press Esc to halt it"
 SCREENSHOT_ENV = "PGA_SCREENSHOTS"  # folder F12 writes chat-NN.svg/png to (default: here)
 
+ENROL_HINT_AFTER = 2  # misses in a row before push-to-talk suggests a voice profile
+
 
 class ChatApp(ChatWorkers):
     """The chat. `service` is an `AgentService` (started here unless `start=False`) or a fake
@@ -102,6 +104,7 @@ class ChatApp(ChatWorkers):
         self.service = service
         self.household = household
         self.voice = voice
+        self._missed_in_a_row = 0  # push-to-talk turns not heard clearly, in a row
         self.ready = False
         # "tcp/HOST:PORT as NAME" when attached to a `pga serve` (tui.remote): no sim commands
         self.remote: str | None = getattr(service, "remote", None)
@@ -380,9 +383,16 @@ class ChatApp(ChatWorkers):
 
     def on_heard(self, message: Heard) -> None:
         if message.text:
+            self._missed_in_a_row = 0
             self.submit(message.text, message.unsure)
-        else:
-            self.say_note("I didn't catch that — say it again, or type it.")
+            return
+        self._missed_in_a_row += 1
+        note = "I didn't catch that — say it again, or type it."
+        if self._missed_in_a_row == ENROL_HINT_AFTER and message.enrolled is False:
+            who = message.speaker or "NAME"
+            note += (f" If I often mishear you, `pga voice enrol --user {who}` teaches me your "
+                     "voice: you read 20 short sentences once.")  # fmt: skip
+        self.say_note(note)
 
     async def on_memory_loaded(self, message: MemoryLoaded) -> None:
         if message.seq == self._memory_seq:  # an older read finishing late is dropped

@@ -71,9 +71,18 @@ class Notice(Message):
 
 class Heard(Message):
     """Push-to-talk heard this ("" when it was not sure; `unsure`: only just clearly enough,
-    so an action in it is confirmed first)."""
+    so an action in it is confirmed first; `speaker` and `enrolled`: who was talking and
+    whether they have a voice profile, None when unknown)."""
 
-    def __init__(self, text: str, unsure: bool = False) -> None:
+    def __init__(
+        self,
+        text: str,
+        unsure: bool = False,
+        speaker: str | None = None,
+        enrolled: bool | None = None,
+    ) -> None:
         super().__init__()
         self.text = text
         self.unsure = unsure
+        self.speaker = speaker
+        self.enrolled = enrolled

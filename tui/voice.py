@@ -93,6 +93,16 @@ class PushToTalk:
         """The words in `audio` ("" when the recogniser was not sure)."""
         return self.hear(audio, objects)[0]
 
+    def enrolled(self, memory: Any, speaker: str | None) -> bool | None:
+        """Whether `speaker` has a usable voice profile in `memory` (None: cannot tell)."""
+        fn = getattr(self._voice, "voice_profile_of", None)
+        if fn is None or memory is None or not speaker:
+            return None
+        try:
+            return fn(memory, speaker) is not None
+        except Exception:  # noqa: BLE001 - a hint only; never break push-to-talk for it
+            return None
+
     def hear(
         self,
         audio: np.ndarray,

@@ -128,7 +128,8 @@ class ChatWorkers(App[int]):
             objects = agent.known_objects() if agent is not None else []
             memory = getattr(agent, "memory", None)
             speaker = getattr(getattr(self.service, "dialogue", None), "speaker", None)
-            self.post_message(Heard(*ptt.hear(audio, objects, memory, speaker)))
+            text, unsure = ptt.hear(audio, objects, memory, speaker)
+            self.post_message(Heard(text, unsure, speaker, ptt.enrolled(memory, speaker)))
         except VoiceUnavailable as exc:
             self.post_message(Notice(str(exc), "error"))
         except Exception as exc:

@@ -271,9 +271,15 @@ def test_push_to_talk_and_remote_audio_pass_the_speaker_on(monkeypatch) -> None:
         seen.append((memory, speaker))
         return SimpleNamespace(text="get my wallet", ok=True)
 
-    ptt = PushToTalk(SimpleNamespace(transcribe=transcribe), None)
+    profiles = {"Kim": ("kim.mllr", None)}
+    voice = SimpleNamespace(
+        transcribe=transcribe, voice_profile_of=lambda m, who: profiles.get(who)
+    )
+    ptt = PushToTalk(voice, None)
     assert ptt.hear(np.zeros(10, np.int16), [], "MEM", "Kim") == ("get my wallet", False)
     assert seen == [("MEM", "Kim")]
+    assert (ptt.enrolled("MEM", "Kim"), ptt.enrolled("MEM", "Bob")) == (True, False)
+    assert ptt.enrolled(None, "Kim") is None  # cannot tell: no tip either way
 
     monkeypatch.setattr(remote, "transcribe_with_voice", lambda wav, mem, who: (wav, mem, who))
     server = remote.RemoteServer(SimpleNamespace(memory="MEM"), remote.ServeConfig())

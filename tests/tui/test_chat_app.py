@@ -296,3 +296,22 @@ async def test_events_from_a_foreign_thread_reach_the_ui(fake) -> None:
         await asyncio.to_thread(fake.bus.publish, Progress("reminiscence", 0.5, "60 tables"))
         await pilot.pause()
         assert app.query_one(ProgressPanel).fraction("reminiscence") == pytest.approx(0.5)
+
+
+@pytest.mark.asyncio
+async def test_push_to_talk_missing_twice_suggests_a_voice_profile(fake) -> None:
+    from tui.messages import Heard
+
+    app = make_app(fake)
+    async with app.run_test(size=SIZE) as pilot:
+        await settle(pilot)
+        app.post_message(Heard("", speaker="Alex", enrolled=False))
+        await settle(pilot)
+        assert "pga voice enrol" not in texts(app)[-1]
+        app.post_message(Heard("", speaker="Alex", enrolled=False))
+        await settle(pilot)
+        assert "`pga voice enrol --user Alex`" in texts(app)[-1]
+        app.post_message(Heard("", speaker="Kim", enrolled=True))  # has one: no tip
+        app.post_message(Heard("", speaker="Kim", enrolled=True))
+        await settle(pilot)
+        assert "pga voice enrol" not in texts(app)[-1]
