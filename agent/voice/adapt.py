@@ -301,7 +301,8 @@ def _aligner(mllr: str | None = None) -> Any:
     from pocketsphinx import Decoder
 
     options: dict[str, Any] = {"mllr": mllr} if mllr else {}
-    # the wide beams and no lattice pass align every right sentence (docs/voice.md, "Trust")
+    # wide beams and no lattice pass: they align right sentences the stock settings fail on
+    # (docs/voice.md, "Trust"); it still finds no path now and then
     return Decoder(samprate=SAMPLE_RATE, lm=None, dither=False, cmn="batch", bestpath=False,
                    beam=1e-60, pbeam=1e-60, wbeam=1e-60, loglevel="FATAL", **options)  # fmt: skip
 
