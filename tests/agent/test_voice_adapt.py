@@ -434,3 +434,48 @@ def test_speakers_taking_turns_reuse_their_recognisers(mem_dir: Path) -> None:
         bob = voice.default_recognizer(memory=mem, speaker="Bob")
         assert bob is not anna and bob.config.mllr is None
         assert voice.default_recognizer(memory=mem, speaker="Anna") is anna
+
+
+@needs_espeak
+def test_enrol_reads_the_prompts_from_the_microphone(mem_dir: Path, monkeypatch,
+                                                     capsys) -> None:  # fmt: skip
+    """The default path: each prompt shown, then heard from the microphone (here a fake one
+    that speaks each prompt with a pause after it, as a person would)."""
+    import importlib
+
+    listen = importlib.import_module("agent.voice.listen")  # the package's `listen` is a function
+    from agent.voice import vocabulary_of_memory
+
+    with Memory.open(mem_dir) as mem:
+        objects, owners = vocabulary_of_memory(mem)
+    prompts = adapt.enrolment_prompts(objects, owners, "Anna", n=6)
+
+    def microphone_chunks(stop=None, block=480):
+        rng = np.random.default_rng(0)
+        x = np.concatenate([pad(spoken(t, seed=i), 0.0, 0.8, level=2.0, rng=rng)
+                            for i, t in enumerate(prompts)])  # fmt: skip
+        for i in range(0, len(x), block):
+            yield x[i : i + block]
+
+    monkeypatch.setattr(listen, "open_microphone", lambda: None)
+    monkeypatch.setattr(listen, "microphone_chunks", microphone_chunks)
+    assert main(["voice", "enrol", "--user", "Anna", "--count", "6", "--memory", str(mem_dir)]) == 0
+    out = capsys.readouterr().out
+    assert all(p in out for p in prompts) and out.count("✓") == 6
+    assert "Made Anna's voice profile from" in out
+
+
+def test_enrol_without_a_microphone_says_how_to_record_elsewhere(mem_dir: Path, monkeypatch,
+                                                                capsys) -> None:  # fmt: skip
+    import importlib
+
+    listen = importlib.import_module("agent.voice.listen")  # the package's `listen` is a function
+
+    def none():
+        raise listen.NoMicrophone("no microphone found — type instead")
+
+    monkeypatch.setattr(listen, "open_microphone", none)
+    assert main(["voice", "enrol", "--user", "Anna", "--memory", str(mem_dir)]) == 2
+    captured = capsys.readouterr()
+    assert "pga voice prompts --user Anna --out DIR" in captured.err
+    assert "type instead" not in captured.err and "1/20" not in captured.out
