@@ -158,7 +158,17 @@ class Agent:
         if record.id != self._personal_model_id:
             from skills.ground import Grounder
 
-            self._personal = Grounder.from_bytes(self.memory.model_bytes(record.id))
+            try:
+                self._personal = Grounder.from_bytes(self.memory.model_bytes(record.id))
+            except Exception as exc:  # noqa: BLE001 - torch raises many kinds for bad bytes
+                # a damaged checkpoint (a disk error, a hand-edited file): the generic model,
+                # said once, instead of a traceback on every turn; the next relearn replaces it
+                log.warning(
+                    "the personal grounding model %d cannot be loaded (%s: %s); using the "
+                    "generic one until the next relearn (`pga train personal` makes one now)",
+                    record.id, type(exc).__name__, str(exc)[:200],
+                )  # fmt: skip
+                self._personal = self.generic
             self._personal_model_id = record.id
         return self._personal
 

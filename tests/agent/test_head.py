@@ -148,3 +148,19 @@ def test_the_lookalike_space_of_a_memory_with_nothing_taught_is_empty(tmp_path) 
     with Memory.open(tmp_path / "memory") as mem:
         space = Agent(robot=object(), memory=mem)._lookalike_space()
     assert space.ids == [] and space.looks == {} and len(space.protos) == 0
+
+
+def test_a_damaged_personal_model_falls_back_to_the_generic_one(tmp_path, caplog) -> None:
+    """A checkpoint that cannot be loaded: one warning and the generic grounder, not a
+    traceback on every turn (the memory is left as it is)."""
+    from agent.core import Agent
+    from memory import Memory
+
+    generic = object()
+    with Memory.open(tmp_path / "mem") as mem:
+        mem.add_model("personal", b"not a checkpoint", "enc")
+        agent = Agent(robot=object(), memory=mem, generic=generic)
+        assert agent.grounder() is generic
+        assert agent.grounder() is generic
+        assert caplog.text.count("cannot be loaded") == 1
+        assert len(mem.models("personal")) == 1
