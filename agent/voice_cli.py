@@ -244,8 +244,8 @@ def _enrol(args: argparse.Namespace) -> int:
                                   None if denoised is None else denoised.encode())  # fmt: skip
     s = adaptation.summary()
     print(f"{'Replaced' if had else 'Made'} {user.name}'s voice profile from {s['recordings']} "
-          f"recordings ({s['frames'] / 100:.0f} s). How well the model fits them (log-"
-          f"likelihood per 10 ms, higher is better): {s['fit_before']:.1f} before, "
+          f"recordings ({s['frames'] / 100:.0f} s). How well the model fits them (acoustic "
+          f"score per 10 ms, higher is better): {s['fit_before']:.1f} before, "
           f"{s['fit_after']:.1f} now.")  # fmt: skip
     if denoised is None:
         print("Noisy rooms keep the model as shipped: too little of the recordings survived "
