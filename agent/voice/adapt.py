@@ -151,6 +151,7 @@ class _Model:
     variances: list[np.ndarray]
     log_weights: np.ndarray
     ciphones: dict[str, int]
+    log_norms: list[np.ndarray]  # per stream [codebook, density]: -0.5 ln|2 pi var|
 
 
 @cache
@@ -164,9 +165,11 @@ def _model() -> _Model:
     names = _ciphones(d / "mdef")
     if len(names) != means[0].shape[0]:
         raise ValueError(f"{d}: {len(names)} phones but {means[0].shape[0]} codebooks")
+    norms = [-0.5 * np.log(2 * np.pi * v).sum(-1) for v in variances]
     return _Model(
-        means, variances, _read_sendump(d / "sendump"), {p: i for i, p in enumerate(names)}
-    )
+        means, variances, _read_sendump(d / "sendump"), {p: i for i, p in enumerate(names)},
+        norms,
+    )  # fmt: skip
 
 
 def _ciphones(mdef: Path) -> list[str]:
@@ -356,7 +359,7 @@ def _accumulate(
             mu, var = m.means[f][cb], m.variances[f][cb]  # [128, 13]
             ll = (
                 m.log_weights[f, :, sen][None, :]
-                - 0.5 * np.log(2 * np.pi * var).sum(1)[None, :]
+                + m.log_norms[f][cb][None, :]
                 - 0.5 * (((o[:, None, :] - mu[None]) ** 2) / var[None]).sum(-1)
             )
             g = np.exp(ll - ll.max(axis=1, keepdims=True))
@@ -503,11 +506,10 @@ def _estimate(
                 fits_after[i] = _align_states(after, pcm, words)[1]
             except RuntimeError:
                 continue
-    both = [i for i in fits_after if i in fits]  # before and after over the same recordings
-    before = (
-        float(np.mean([fits[i] for i in both])) if both else float(np.mean(list(fits.values())))
-    )
-    after_fit = float(np.mean([fits_after[i] for i in both])) if both else before
+    # before and after over the same recordings: those that still align after it
+    both = list(fits_after) or list(fits)
+    before = float(np.mean([fits[i] for i in both]))
+    after_fit = float(np.mean([fits_after[i] for i in both])) if fits_after else before
     return _Estimate(text, kept, skipped, frames, before, after_fit)
 
 
@@ -523,13 +525,11 @@ def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
 def noisy_copy(pcm: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """`pcm` with pink noise at a random SNR in `NOISE_SNR_DB`, then denoised as the
     recogniser denoises it: what a noisy room makes of the same speech."""
-    from agent.voice.audio import speech_power, suppress_noise
+    from agent.voice.audio import add_noise, suppress_noise
     from agent.voice.config import RecognizerConfig
 
     snr = rng.uniform(*NOISE_SNR_DB)
-    std = math.sqrt(speech_power(pcm) / 10 ** (snr / 10))
-    noisy = pcm.astype(np.float64) + std * pink_noise(pcm.size, rng)
-    noisy = np.clip(np.round(noisy), -32768, 32767).astype(np.int16)
+    noisy = add_noise(pcm, snr, rng, noise=pink_noise(pcm.size, rng))
     cfg = RecognizerConfig()
     return suppress_noise(noisy, cfg.denoise_over, cfg.denoise_floor)
 

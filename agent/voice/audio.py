@@ -137,10 +137,17 @@ def speech_power(audio: np.ndarray, floor: float = 100.0) -> float:
     return float(np.mean((loud if loud.size else x) ** 2)) if x.size else 0.0
 
 
-def add_noise(audio: np.ndarray, snr_db: float, rng: np.random.Generator) -> np.ndarray:
-    """White Gaussian noise at `snr_db` below the speech power."""
-    noise_power = speech_power(audio) / 10 ** (snr_db / 10)
-    x = audio.astype(np.float64) + rng.normal(0.0, np.sqrt(noise_power), audio.size)
+def add_noise(
+    audio: np.ndarray,
+    snr_db: float,
+    rng: np.random.Generator,
+    noise: np.ndarray | None = None,
+) -> np.ndarray:
+    """Noise at `snr_db` below the speech power: white Gaussian, or `noise` (unit-variance
+    samples, one per sample of `audio`, e.g. `agent.voice.adapt.pink_noise`) scaled to it."""
+    scale = np.sqrt(speech_power(audio) / 10 ** (snr_db / 10))
+    added = rng.normal(0.0, scale, audio.size) if noise is None else scale * noise
+    x = audio.astype(np.float64) + added
     return np.clip(np.round(x), -32768, 32767).astype(np.int16)
 
 
