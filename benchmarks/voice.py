@@ -169,17 +169,24 @@ def snr_noise_std(audio: np.ndarray) -> float:
     return float(np.sqrt(speech_power(audio) / 10 ** (SNR_DB / 10)))
 
 
-def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generator) -> list:
-    from agent.voice import listen
+def recorded(audio: np.ndarray, noise_std: float, rng: np.random.Generator) -> np.ndarray:
+    """`audio` as the benchmark's microphone gives it: quiet before and after, and white
+    noise of `noise_std` over all of it (0: the least a real microphone has)."""
     from agent.voice.audio import pad
 
     x = pad(audio, PAD_BEFORE_S, PAD_AFTER_S)
     if noise_std:
         noisy = x.astype(np.float64) + rng.normal(0.0, noise_std, x.size)
-        x = np.clip(np.round(noisy), -32768, 32767).astype(np.int16)
-    else:  # the least a real microphone has; espeak's pauses are exact zeros
-        x = np.clip(x.astype(np.float64) + rng.normal(0.0, 2.0, x.size), -32768, 32767)
-        x = x.astype(np.int16)
+        return np.clip(np.round(noisy), -32768, 32767).astype(np.int16)
+    # espeak's pauses are exact zeros
+    x = np.clip(x.astype(np.float64) + rng.normal(0.0, 2.0, x.size), -32768, 32767)
+    return x.astype(np.int16)
+
+
+def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generator) -> list:
+    from agent.voice import listen
+
+    x = recorded(audio, noise_std, rng)
     chunks = (x[i : i + 480] for i in range(0, len(x), 480))
     return list(listen(chunks, rec))
 
@@ -193,7 +200,6 @@ def enrol_voices(
 
     from agent.voice import synthesize
     from agent.voice.adapt import adapt, recogniser_check
-    from agent.voice.audio import pad
 
     out: dict[str, tuple[str, str | None]] = {}
     rng = np.random.default_rng(ENROLMENT_SEED)
@@ -201,10 +207,8 @@ def enrol_voices(
     for i, voice in enumerate(VOICES):
         recordings = []
         for text in enrolment_prompts_for(objects, owners, ENROLMENT_SEED + i):
-            x = pad(synthesize(text, voice, int(rng.integers(SPEEDS[0], SPEEDS[1] + 1))),
-                    PAD_BEFORE_S, PAD_AFTER_S)  # fmt: skip
-            x = np.clip(x.astype(np.float64) + rng.normal(0.0, 2.0, x.size), -32768, 32767)
-            recordings.append((text, x.astype(np.int16)))
+            speed = int(rng.integers(SPEEDS[0], SPEEDS[1] + 1))
+            recordings.append((text, recorded(synthesize(text, voice, speed), 0.0, rng)))
         adaptation = adapt(recordings, seed=ENROLMENT_SEED + i, heard=check)
         path = Path(folder) / f"{voice.replace('+', '_')}.mllr"
         path.write_text(adaptation.mllr)
