@@ -104,12 +104,8 @@ class RemoteServer:
         self.agent = agent
         self.cfg = cfg
         self.keys = RemoteKeys(cfg.robot)
+        # None: `transcribe_with_voice`, which hears each user with their voice profile
         self.transcribe = transcribe
-        self._own_transcriber = transcribe is None
-        if transcribe is None:
-            self.transcribe = lambda wav, speaker=None: transcribe_with_voice(
-                wav, getattr(agent, "memory", None), speaker
-            )
         self.session: Any = None
         self.counters = {
             "answered": 0,
@@ -264,10 +260,9 @@ class RemoteServer:
 
     def _transcribe(self, wav: bytes, user: str | None) -> Any:
         """The WAV's words; the built-in transcriber hears them with the user's voice profile."""
-        assert self.transcribe is not None
-        if self._own_transcriber:
-            return self.transcribe(wav, user)  # type: ignore[call-arg]
-        return self.transcribe(wav)
+        if self.transcribe is not None:
+            return self.transcribe(wav)
+        return transcribe_with_voice(wav, getattr(self.agent, "memory", None), user)
 
     def _answer(self, item: _Utterance) -> None:
         req, user = item.request, item.user

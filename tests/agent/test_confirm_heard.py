@@ -125,7 +125,6 @@ def test_remote_audio_heard_unsurely_is_confirmed_by_the_agent() -> None:
     server = RemoteServer.__new__(RemoteServer)
     server.agent = Agent()  # type: ignore[assignment]
     server.transcribe = lambda wav: SimpleNamespace(text="get my keys", ok=True, unsure=True)
-    server._own_transcriber = False  # a given transcriber: called with the WAV only
     server._reply = lambda query, payload: answers.append(payload)  # type: ignore[method-assign]
     request = SimpleNamespace(text=None, wav=b"RIFF", id="7", unsure=False)
     item = SimpleNamespace(request=request, user="Sam", query=None, received=time.monotonic())
