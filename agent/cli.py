@@ -12,6 +12,8 @@ Handler = Callable[[argparse.Namespace], int]
 
 DEFAULT_ROBOT = "sim"  # the same as skills.protocol (not imported here: keep `pga --help` light)
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+KINDS = ("sparse", "heterogeneous", "homogeneous", "cluttered")  # world.sampler.KINDS
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")  # what `pga sim snapshot` writes
 
 
 def _offscreen_gl() -> None:
@@ -20,7 +22,31 @@ def _offscreen_gl() -> None:
     os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 
 
+def _image_path(path: str, option: str) -> None:
+    """Refuse, before rendering, an image path that cannot be written: a folder, a name
+    without an image suffix, or a folder to make where a file is in the way."""
+    from pathlib import Path
+
+    from skills.errors import PgaError
+
+    p = Path(path)
+    if p.is_dir():
+        raise PgaError(f"{option} {path} is a folder: give a file name ending in .png or .jpg")
+    if p.suffix.lower() not in IMAGE_SUFFIXES:
+        raise PgaError(f"{option} {path}: give a file name ending in .png or .jpg")
+    for parent in p.parents:  # the nearest one that exists must be a folder
+        if parent.exists():
+            if not parent.is_dir():
+                raise PgaError(
+                    f"{option} {path}: the folder {p.parent} cannot be made, {parent} is a file"
+                )
+            break
+
+
 def _sim_snapshot(args: argparse.Namespace) -> int:
+    _image_path(args.out, "--out")
+    if args.depth is not None:
+        _image_path(args.depth, "--depth")
     _offscreen_gl()
     from world.snapshot import snapshot
 
@@ -63,6 +89,8 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from agent.learn_cli import whole_number
+
     parser = argparse.ArgumentParser(
         prog="pga",
         description="pga: a home robot that learns your own things from one conversation.",
@@ -83,8 +111,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument("--connect", action="append", help="Zenoh endpoint to connect to")
     sim.add_argument("--household", default="demo", help="household name (default: demo)")
-    sim.add_argument("--kind", default="heterogeneous", help="first table's arrangement kind")
-    sim.add_argument("--seed", type=int, default=0, help="first table's seed")
+    sim.add_argument(
+        "--kind", default="heterogeneous", choices=KINDS, help="first table's arrangement kind"
+    )
+    sim.add_argument("--seed", type=whole_number(0), default=0, help="first table's seed")
     sim.add_argument("--fast", action="store_true", help="step physics as fast as possible")
     sim.add_argument("--no-noise", action="store_true", help="perfect depth (no D435 noise)")
     sim.add_argument("--ready-file", help=argparse.SUPPRESS)
@@ -96,10 +126,10 @@ def build_parser() -> argparse.ArgumentParser:
     snap.add_argument(
         "--kind",
         default="heterogeneous",
-        choices=["sparse", "heterogeneous", "homogeneous", "cluttered"],
+        choices=KINDS,
         help="arrangement kind",
     )
-    snap.add_argument("--seed", type=int, default=0, help="arrangement seed")
+    snap.add_argument("--seed", type=whole_number(0), default=0, help="arrangement seed")
     snap.add_argument("--out", default="table.png", help="colour image path (PNG)")
     snap.add_argument("--depth", default=None, help="also write a colourised depth PNG here")
     snap.add_argument("--noise", action="store_true", help="D435-like depth noise")
@@ -117,7 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
     tui_cli.add_parser(sub)
 
     bench = sub.add_parser("bench", help="run a benchmark; results go to benchmarks/results/")
-    bench.add_argument("name", help="benchmark name (render, …)")
+    from benchmarks.cli import BENCHMARKS  # names only: the modules load when one is run
+
+    bench.add_argument("name", help=f"benchmark name: {', '.join(BENCHMARKS)}")
     bench.add_argument("bench_args", nargs=argparse.REMAINDER, help="options of that benchmark")
     bench.set_defaults(func=_bench)
     return parser
@@ -144,6 +176,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a file or folder the command could not use: one line, no traceback
+        print(f"pga: {os_error_line(exc)}", file=sys.stderr)
+        return 2
+
+
+def os_error_line(exc: OSError) -> str:
+    """`cannot go on: File exists: /tmp/x` from an OSError."""
+    files = [str(f) for f in (exc.filename, exc.filename2) if f is not None]
+    return ": ".join(["cannot go on", exc.strerror or str(exc) or type(exc).__name__, *files])
 
 
 if __name__ == "__main__":

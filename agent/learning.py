@@ -13,7 +13,8 @@ import io
 import logging
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -241,7 +242,8 @@ def teach(
     (when the person described it: "the blue mug on the left is my coffee mug"). The initial
     image becomes the object's taught node (its other proposals stay unlabelled nodes), the
     rotate-and-capture views its view nodes. The teach is journalled in memory: when it does
-    not finish, `rollback_teach` undoes it.
+    not finish, `rollback_teach` undoes it (`rollback_on_error` around the call does that as
+    soon as it fails).
     """
     from skills.boxes import iou
     from skills.capture import rotate_and_capture
@@ -312,6 +314,23 @@ def teach(
     )
     memory.advance_teach(session.id, "captured")
     return TeachResult(obj.id, session.id, len(view_nodes), nodes[idx], view_nodes)
+
+
+@contextmanager
+def rollback_on_error(memory, on_rollback: Callable[[], None] | None = None) -> Iterator[None]:
+    """Roll back the teaches begun in the block when it raises — any error, Ctrl+C too — as
+    the agent does (`Agent.teach`), so a failed teach leaves no half-learned object behind
+    until the agent's next start; `on_rollback()` is called once something was undone."""
+    before = {t.id for t in memory.unfinished_teaches()}
+    try:
+        yield
+    except BaseException:
+        undone = [t for t in memory.unfinished_teaches() if t.id not in before]
+        for t in undone:
+            memory.rollback_teach(t.id)
+        if undone and on_rollback is not None:
+            on_rollback()
+        raise
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,16 @@ from typing import Any
 
 from agent.remote.names import DEFAULT_LISTEN, OWNER, ROLES
 
+# What is said when a password cannot be asked for (no terminal, nothing piped in).
+NO_TERMINAL_SERVE = (
+    "no terminal to ask for the password: pipe it in, one line, with --password-stdin"
+)
+NO_PASSWORD_ON_STDIN = "no password on stdin: pipe it in as one line"
+NO_TERMINAL_REMOTE = (
+    "no terminal to ask for the password (--ask-password): give it with --password-file FILE, "
+    "a file whose first line is the password (--password-file /dev/stdin reads it from a pipe)"
+)
+
 
 def add_parsers(sub: Any, endpoint: str | None = None, robot: str = "sim") -> None:
     """Add `serve` and `remote` to the `pga` sub-commands. `endpoint` is the robot node's
@@ -176,10 +186,34 @@ def _terminal(name: str) -> Any:
 
     def run(args: argparse.Namespace) -> int:
         from agent.remote import terminal
+        from agent.remote.errors import SetupError
 
-        return int(getattr(terminal, name)(args))
+        if name == "say":
+            _check_say(args)
+        try:
+            return int(getattr(terminal, name)(args))
+        except EOFError:
+            # the password prompt is the only read that lets end-of-input through (chat ends
+            # on its own): it found no terminal and nothing on stdin
+            if not args.ask_password:
+                raise
+            raise SetupError(NO_TERMINAL_REMOTE) from None
 
     return run
+
+
+def _check_say(args: argparse.Namespace) -> None:
+    """`pga remote say`'s words or WAV file, checked as `pga say` checks them, before it
+    connects: a missing, unreadable or non-WAV file is refused with its name."""
+    from skills.errors import PgaError
+
+    if args.audio is None:
+        return
+    if args.text:
+        raise PgaError("give the words or --audio FILE.wav, not both")
+    from agent.voice.audio import read_wav
+
+    read_wav(args.audio)  # AudioError (a PgaError) names the file and what is wrong
 
 
 # -- pga serve ---------------------------------------------------------------------------------
@@ -211,10 +245,20 @@ def _add_user(store: Any, args: argparse.Namespace) -> int:
 
     name = check_user(args.add_user)
     if args.password_stdin or not sys.stdin.isatty():
-        password = sys.stdin.readline().rstrip("\r\n")
+        line = sys.stdin.readline()
+        if not line:  # stdin ended at once: nothing was piped in
+            why = NO_PASSWORD_ON_STDIN if args.password_stdin else NO_TERMINAL_SERVE
+            print(f"pga: {why}; nothing changed", file=sys.stderr)
+            return 2
+        password = line.rstrip("\r\n")
     else:
-        password = getpass.getpass(f"new password for {name}: ")
-        if getpass.getpass("again: ") != password:
+        try:
+            password = getpass.getpass(f"new password for {name}: ")
+            again = getpass.getpass("again: ")
+        except EOFError:  # Ctrl+D at the prompt
+            print("pga: no password given; nothing changed", file=sys.stderr)
+            return 2
+        if again != password:
             print("pga: the passwords differ; nothing changed", file=sys.stderr)
             return 2
     try:
@@ -228,12 +272,17 @@ def _add_user(store: Any, args: argparse.Namespace) -> int:
 
 
 def _make_certs(store: Any, args: argparse.Namespace) -> int:
-    from agent.remote.certs import make_certs
+    from agent.remote.certs import check_request, kept_files, make_certs
 
+    request = (args.make_certs, args.client, args.server_ip, args.server_dns)
+    check_request(*request)  # a bad address or folder: refused before any user or file is made
+    kept = kept_files(*request)
     for name in args.client:
         store.add(name, args.role)  # a certificate user (keeps a password if there is one)
-    for path in make_certs(args.make_certs, args.client, args.server_ip, args.server_dns):
+    for path in make_certs(*request):
         print(f"wrote {path}")
+    for line in kept:
+        print(line)
     if args.client:
         print(
             f"registered {', '.join(args.client)} ({args.role}) in {store.root}; give each "
@@ -323,6 +372,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except OSError as exc:  # as `pga` says it: one line, no traceback
+        from agent.cli import os_error_line
+
+        print(f"pga: {os_error_line(exc)}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -7,6 +7,8 @@ import json
 import math
 from pathlib import Path
 
+from agent.learn_cli import MAX_VIEWS, whole_number
+
 
 def add_parser(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> None:
     p = sub.add_parser("robot", help="debug commands against a running robot node")
@@ -21,7 +23,12 @@ def add_parser(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> No
     )
     pick.set_defaults(func=_pick)
     cap = rsub.add_parser("capture", help="rotate-and-capture the object on the show spot")
-    cap.add_argument("--views", type=int, default=10, help="A, the number of views")
+    cap.add_argument(
+        "--views",
+        type=whole_number(1, MAX_VIEWS),
+        default=10,
+        help=f"A, the number of views (1 to {MAX_VIEWS})",
+    )
     cap.add_argument("--out", default="capture", help="folder for the view images")
     cap.set_defaults(func=_capture)
 
@@ -77,6 +84,8 @@ def _capture(args: argparse.Namespace) -> int:
     from skills.proposals import propose
 
     out = Path(args.out)
+    if out.exists() and not out.is_dir():  # found now, not after the robot's work
+        raise SystemExit(f"pga: --out {out} is a file: give a folder for the view images")
     with _client(args) as robot:
         show = robot.description().get("show_spot", (0.33, 0.0))
         frame = robot.camera()

@@ -43,20 +43,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
+from agent.script_file import ScriptError, load_script
 
-from skills.errors import PgaError
+__all__ = ["ScriptError", "TurnResult", "cached_memory", "load_script", "run_script"]
 
 CACHE = Path(tempfile.gettempdir()) / "pga-script-memories"
-TURN_KEYS = {
-    "say", "show", "arrange", "restart", "expect", "speaker", "remove", "stop_after", "unsure"
-}  # fmt: skip
-EXPECT_KEYS = {"reply", "no_reply", "intent", "grounded", "held", "speaker"}
 TRAY_RADIUS = 0.09  # [m] an object this close to the handover tray was handed over
-
-
-class ScriptError(PgaError):
-    """A script file that cannot be run as written."""
 
 
 @dataclass
@@ -73,28 +65,6 @@ class TurnResult:
 
     def to_dict(self) -> dict:
         return self.__dict__.copy()
-
-
-def load_script(path: str | Path) -> dict:
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ScriptError(f"cannot read script {path}: {exc}") from None
-    if not isinstance(data, dict) or not isinstance(data.get("turns"), list):
-        raise ScriptError(f"{path}: a script is a mapping with a list of `turns`")
-    for i, turn in enumerate(data["turns"]):
-        if not isinstance(turn, dict) or not set(turn) <= TURN_KEYS:
-            raise ScriptError(f"{path}: turn {i + 1} must use only {sorted(TURN_KEYS)}")
-        if "say" in turn and not isinstance(turn["say"], str):
-            raise ScriptError(
-                f"{path}: turn {i + 1}: `say` must be text — quote it (YAML reads "
-                f'{turn["say"]!r} as a {type(turn["say"]).__name__}, e.g. say: "no")'
-            )
-        if "unsure" in turn and not isinstance(turn["unsure"], bool):
-            raise ScriptError(f"{path}: turn {i + 1}: `unsure` is true or false")
-        if set(turn.get("expect") or {}) - EXPECT_KEYS:
-            raise ScriptError(f"{path}: turn {i + 1}: expect keys are {sorted(EXPECT_KEYS)}")
-    return data
 
 
 def cached_memory(

@@ -71,15 +71,19 @@ def _say(args: argparse.Namespace) -> int:
     from agent.service import AgentService, ServiceConfig
 
     text, unsure = args.text, False
+    if args.audio and text:
+        print("pga: give the words or --audio FILE.wav, not both", file=sys.stderr)
+        return 2
     if args.audio:
         from agent.service import household_speaker
-        from agent.voice import transcribe_wav
+        from agent.voice import SAMPLE_RATE, read_wav, transcribe
         from memory import Memory
 
+        audio = read_wav(args.audio)  # a file that cannot be used: refused before the memory
         speaker = args.user or household_speaker(args.household)
         with Memory.open(memory_path(args.memory)) as mem:  # the grammar hears its names
             # and the speaker's voice profile, when they have one (`pga voice enrol`)
-            transcript = transcribe_wav(args.audio, memory=mem, speaker=speaker)
+            transcript = transcribe(audio, SAMPLE_RATE, memory=mem, speaker=speaker)
         if not transcript.text:
             print(f"pga: I heard no speech in {args.audio} — speak up, or type instead.")
             return 1
@@ -185,7 +189,8 @@ def _mem_list(args: argparse.Namespace) -> int:
             views = s.view_images if s else 0
             prop = s.nodes.get("propagated", 0) if s else 0
             print(
-                f"{users[o.owner]}'s {o.name}: {views} views, found in {prop} places"
+                f"{users[o.owner]}'s {o.name}: {views} view{'s' * (views != 1)}, found in {prop} "
+                f"place{'s' * (prop != 1)}"
                 + (f" (also: {', '.join(o.paraphrases)})" if o.paraphrases else "")
             )
     return 0
@@ -298,9 +303,40 @@ def _mem_import(args: argparse.Namespace) -> int:
 
 def _mem_check(args: argparse.Namespace) -> int:
     with _open(args) as mem:
-        problems = mem.check()
+        problems = mem.check() + _voice_problems(mem)
         print("memory ok" if not problems else "\n".join(problems))
     return 1 if problems else 0
+
+
+def _voice_problems(mem) -> list[str]:
+    """Voice profiles the recogniser cannot use (`pga voice status` flags them too). The
+    memory only checks that their files are there and not empty: what a valid adaptation is,
+    only the recogniser knows."""
+    profiles = mem.voice_profiles()
+    if not profiles:
+        return []
+    from agent.voice.adapt import check_mllr
+
+    users = {u.id: u.name for u in mem.list_users()}
+    problems = []
+    for p in profiles:
+        for denoised in (False, True):
+            path = mem.voice_profile_path(p.user_id, denoised)
+            if path is None:
+                continue
+            try:
+                text = path.read_text()
+                if text:  # an empty one mem.check() reports
+                    check_mllr(text)
+            except OSError:
+                continue  # missing or unreadable: mem.check() reports it
+            except ValueError as exc:  # not text, or not an adaptation this model can load
+                who = users.get(p.user_id, f"user {p.user_id}")
+                problems.append(
+                    f"damaged voice profile file: {path.relative_to(mem.root)} ({who}): {exc}; "
+                    "enrol again (`pga voice enrol`)"
+                )
+    return problems
 
 
 def _mem_backup(args: argparse.Namespace) -> int:

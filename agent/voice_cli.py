@@ -144,7 +144,7 @@ def _prompts(args: argparse.Namespace) -> int:
 def read_recordings(folder: str | Path) -> list[tuple[str, np.ndarray, str]]:
     """(text, int16 audio at 16 kHz, file name) of each NAME.wav in `folder` with a NAME.txt
     beside it; PgaError, saying which file, for anything unreadable."""
-    from agent.voice.audio import AudioError, read_wav
+    from agent.voice.audio import read_wav
     from skills.errors import PgaError
 
     root = Path(folder).expanduser()
@@ -164,10 +164,7 @@ def read_recordings(folder: str | Path) -> list[tuple[str, np.ndarray, str]]:
             raise PgaError(f"cannot read {txt}: {exc}") from None
         if not text:
             raise PgaError(f"{txt} is empty: it should hold the sentence spoken in {wav.name}")
-        try:
-            audio = read_wav(wav)  # converted to 16 kHz mono
-        except AudioError as exc:
-            raise PgaError(f"cannot use {wav}: {exc}") from None
+        audio = read_wav(wav)  # 16 kHz mono; AudioError (a PgaError) names the file
         out.append((text, audio, wav.name))
     return out
 

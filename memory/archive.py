@@ -7,19 +7,27 @@ memory is never deleted: with ``overwrite`` it is renamed to ``<dir>.replaced-<t
 
 from __future__ import annotations
 
+import gzip
 import json
 import logging
+import lzma
 import os
 import shutil
 import sqlite3
 import tarfile
 import time
 import uuid
+import zlib
 from pathlib import Path, PurePosixPath
 
 from memory.blobs import fsync_dir, make_dirs
 from memory.db import backup_database, inspect
-from memory.errors import MemoryCorruptError, MemoryExistsError, MemoryVersionError
+from memory.errors import (
+    MemoryCorruptError,
+    MemoryExistsError,
+    MemoryStoreError,
+    MemoryVersionError,
+)
 from memory.maintenance import (
     ARCHIVE_FORMAT,
     ARCHIVE_FORMAT_VERSION,
@@ -37,9 +45,35 @@ def refuse_existing(target: Path, overwrite: bool) -> None:
         return
     if not target.is_dir() or any(target.iterdir()):
         raise MemoryExistsError(
-            f"a memory (or other files) already exists at {target}; pass overwrite=True "
-            "(--force) to move it aside to <dir>.replaced-<time> and bring this one in"
+            f"a memory (or other files) already exists at {target}; nothing was changed. "
+            "--force (overwrite=True) moves it aside to <dir>.replaced-<time>"
         )
+
+
+def check_archive_source(archive: Path) -> None:
+    """Refuse, before anything else, an archive that is missing, unreadable or not a tar."""
+    if not archive.exists():
+        raise MemoryStoreError(f"no such archive: {archive}")
+    if archive.is_dir():
+        raise MemoryStoreError(
+            f"{archive} is a folder, not an archive (`pga memory restore` brings in a backup "
+            "folder)"
+        )
+    try:
+        with tarfile.open(archive, "r:*"):
+            pass
+    except tarfile.TarError:
+        raise MemoryCorruptError(f"{archive} is not a pga memory archive (.tar.gz)") from None
+    except OSError as e:
+        raise MemoryStoreError(f"cannot read {archive}: {e.strerror or e}") from None
+
+
+def check_backup_source(src: Path) -> None:
+    """Refuse, before anything else, a backup folder that is missing or holds no database."""
+    if not src.is_dir():
+        raise MemoryStoreError(f"no such backup folder: {src}")
+    if not (src / DB_NAME).is_file():
+        raise MemoryCorruptError(f"{src} holds no {DB_NAME}: not a memory backup")
 
 
 def staging_dir(target: Path, what: str) -> Path:
@@ -49,10 +83,9 @@ def staging_dir(target: Path, what: str) -> Path:
 
 def copy_backup(src: Path, staging: Path, known_version: int) -> None:
     """Copy a backup directory (or any closed memory directory) into ``staging``."""
+    check_backup_source(src)
     db = src / DB_NAME
-    if not db.is_file():
-        raise MemoryCorruptError(f"{src} holds no {DB_NAME}: not a memory backup")
-    inspect(db, known_version)
+    inspect(db, known_version, source=f"the backup {src}")
     source = sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro", uri=True)
     try:
         backup_database(source, staging / DB_NAME)
@@ -71,45 +104,68 @@ def copy_backup(src: Path, staging: Path, known_version: int) -> None:
         shutil.copyfile(from_path, out)
 
 
+#: What reading a truncated or corrupt (compressed) tar raises, besides ``TarError``.
+_DAMAGED_ARCHIVE = (tarfile.TarError, EOFError, zlib.error, gzip.BadGzipFile, lzma.LZMAError)
+
+
 def extract_archive(archive: Path, staging: Path, known_version: int) -> Path:
     """Unpack an exported archive into ``staging``; returns the memory directory inside."""
+    check_archive_source(archive)
     try:
-        tar = tarfile.open(archive, "r:*")  # noqa: SIM115 (closed by the with below)
-    except (tarfile.TarError, OSError) as e:
-        raise MemoryCorruptError(f"{archive} is not a readable memory archive: {e}") from e
-    with tar:
-        members = tar.getmembers()
-        for m in members:
-            pure = PurePosixPath(m.name)
-            if (
-                pure.is_absolute()
-                or ".." in pure.parts
-                or not pure.parts
-                or pure.parts[0] != ARCHIVE_ROOT
-                or not (m.isfile() or m.isdir())
-            ):
-                raise MemoryCorruptError(f"{archive} has an unexpected member {m.name!r}")
-        try:
-            raw = tar.extractfile(f"{ARCHIVE_ROOT}/{MANIFEST}")
-        except KeyError:
-            raw = None
-        if raw is None:
-            raise MemoryCorruptError(f"{archive} has no {ARCHIVE_ROOT}/{MANIFEST}")
-        manifest = json.loads(raw.read())
-        if manifest.get("format") != ARCHIVE_FORMAT:
-            raise MemoryCorruptError(f"{archive} is not a pga memory archive")
-        if int(manifest.get("format_version", 0)) > ARCHIVE_FORMAT_VERSION:
-            raise MemoryVersionError(f"{archive} is a newer archive format; upgrade pga")
-        if int(manifest.get("schema_version", 0)) > known_version:
-            raise MemoryVersionError(
-                f"{archive} holds schema version {manifest['schema_version']}; this pga knows "
-                f"up to {known_version}: upgrade pga to import it"
-            )
-        make_dirs(staging)
-        tar.extractall(staging, filter="data")
+        with tarfile.open(archive, "r:*") as tar:
+            _unpack(tar, archive, staging, known_version)
+    except _DAMAGED_ARCHIVE as e:
+        raise MemoryCorruptError(
+            f"{archive} is damaged (truncated or corrupt: {e}); the memory was not changed"
+        ) from None
     root = staging / ARCHIVE_ROOT
     (root / MANIFEST).unlink(missing_ok=True)
     return root
+
+
+def _unpack(tar: tarfile.TarFile, archive: Path, staging: Path, known_version: int) -> None:
+    """Check the members and the manifest, then extract into ``staging``."""
+    members = tar.getmembers()
+    for m in members:
+        pure = PurePosixPath(m.name)
+        if (
+            pure.is_absolute()
+            or ".." in pure.parts
+            or not pure.parts
+            or pure.parts[0] != ARCHIVE_ROOT
+            or not (m.isfile() or m.isdir())
+        ):
+            raise MemoryCorruptError(f"{archive} has an unexpected member {m.name!r}")
+    try:
+        raw = tar.extractfile(f"{ARCHIVE_ROOT}/{MANIFEST}")
+    except KeyError:
+        raw = None
+    if raw is None:
+        raise MemoryCorruptError(f"{archive} has no {ARCHIVE_ROOT}/{MANIFEST}")
+    try:
+        manifest = json.loads(raw.read())
+        if not isinstance(manifest, dict) or manifest.get("format") != ARCHIVE_FORMAT:
+            raise ValueError("not a pga memory manifest")
+        format_version = int(manifest.get("format_version", 0))
+        schema_version = int(manifest.get("schema_version", 0))
+    except (ValueError, TypeError) as e:  # JSONDecodeError and UnicodeDecodeError too
+        raise MemoryCorruptError(
+            f"{archive} is not a pga memory archive: its {MANIFEST} is damaged ({e})"
+        ) from None
+    if format_version > ARCHIVE_FORMAT_VERSION:
+        raise MemoryVersionError(f"{archive} is a newer archive format; upgrade pga")
+    if schema_version > known_version:
+        raise MemoryVersionError(
+            f"{archive} holds schema version {schema_version}; this pga knows "
+            f"up to {known_version}: upgrade pga to import it"
+        )
+    db = next((m for m in members if m.name == f"{ARCHIVE_ROOT}/{DB_NAME}"), None)
+    if db is None or not db.isfile():
+        raise MemoryCorruptError(
+            f"{archive} is not a memory archive: it has no database; the memory was not changed"
+        )
+    make_dirs(staging)
+    tar.extractall(staging, filter="data")
 
 
 def swap_in(staging: Path, target: Path, overwrite: bool) -> Path | None:

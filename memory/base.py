@@ -20,7 +20,9 @@ MAX_NAME_LENGTH = 200
 
 
 def clean_name(name: str, what: str = "name") -> str:
-    """``name`` with runs of whitespace collapsed; empty or overlong names are refused."""
+    """``name`` with runs of whitespace collapsed; empty or overlong names are refused, and so
+    are names holding control or format characters (an escape sequence would be printed raw
+    to a terminal by `pga memory list`)."""
     if not isinstance(name, str):
         raise TypeError(f"{what} must be a string, got {type(name).__name__}")
     cleaned = " ".join(name.split())
@@ -28,6 +30,9 @@ def clean_name(name: str, what: str = "name") -> str:
         raise ValueError(f"{what} must not be empty")
     if len(cleaned) > MAX_NAME_LENGTH:
         raise ValueError(f"{what} is longer than {MAX_NAME_LENGTH} characters")
+    bad = next((c for c in cleaned if unicodedata.category(c) in ("Cc", "Cf")), None)
+    if bad is not None:
+        raise ValueError(f"{what} must not contain control characters (it holds {bad!r})")
     return cleaned
 
 

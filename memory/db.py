@@ -47,7 +47,17 @@ _HEADER_SIZE = 100
 _CORRUPT_CODES = {"SQLITE_CORRUPT", "SQLITE_NOTADB"}
 
 
-def _corrupt(db: Path, detail: str) -> MemoryCorruptError:
+#: Longest ``quick_check`` detail quoted in an error about a copy being brought in [chars].
+_DETAIL_LENGTH = 120
+
+
+def _corrupt(db: Path, detail: str, source: str | None = None) -> MemoryCorruptError:
+    if source is not None:  # a copy being brought in: advice about `db` would name staging
+        short = " ".join(detail.split())  # quick_check rows hold newlines
+        short = short if len(short) <= _DETAIL_LENGTH else short[:_DETAIL_LENGTH] + "…"
+        return MemoryCorruptError(
+            f"the database in {source} is damaged ({short}); the memory was not changed"
+        )
     return MemoryCorruptError(
         f"the memory database {db} is damaged ({detail}). It has not been changed. Restore a "
         f"copy (`pga memory import ARCHIVE --memory {db.parent} --force` for an exported "
@@ -57,44 +67,50 @@ def _corrupt(db: Path, detail: str) -> MemoryCorruptError:
     )
 
 
-def check_header(db: Path) -> None:
+def check_header(db: Path, source: str | None = None) -> None:
     """Reject, from the raw bytes, files that cannot be a whole SQLite database."""
     size = db.stat().st_size
     with open(db, "rb") as f:
         header = f.read(_HEADER_SIZE)
     if size == 0:
-        raise _corrupt(db, "the file is empty")
+        raise _corrupt(db, "the file is empty", source)
     if len(header) < _HEADER_SIZE or not header.startswith(_SQLITE_MAGIC):
-        raise _corrupt(db, "not an SQLite database")
+        raise _corrupt(db, "not an SQLite database", source)
     (raw_page_size,) = struct.unpack(">H", header[16:18])
     page_size = 65536 if raw_page_size == 1 else raw_page_size
     if page_size < 512 or page_size & (page_size - 1):
-        raise _corrupt(db, f"invalid page size {raw_page_size}")
+        raise _corrupt(db, f"invalid page size {raw_page_size}", source)
     if size % page_size:
-        raise _corrupt(db, f"its size {size} B is not a whole number of {page_size} B pages")
+        raise _corrupt(
+            db, f"its size {size} B is not a whole number of {page_size} B pages", source
+        )
     change_counter, page_count = struct.unpack(">II", header[24:32])
     (valid_for,) = struct.unpack(">I", header[92:96])
     wal = db.with_name(db.name + "-wal")
     wal_empty = not wal.exists() or wal.stat().st_size == 0
     # Without a WAL to finish a checkpoint from, the file must hold every page it says it has.
     if wal_empty and valid_for == change_counter and page_count * page_size > size:
-        raise _corrupt(db, f"truncated: {size} B of {page_count * page_size} B")
+        raise _corrupt(db, f"truncated: {size} B of {page_count * page_size} B", source)
 
 
 def _ro_connect(db: Path) -> sqlite3.Connection:
     return sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro", uri=True, timeout=BUSY_TIMEOUT)
 
 
-def inspect(db: Path, known_version: int, *, verify: bool = True) -> int:
-    """The schema version of an existing database, read without writing to it."""
-    check_header(db)
+def inspect(db: Path, known_version: int, *, verify: bool = True, source: str | None = None) -> int:
+    """The schema version of an existing database, read without writing to it.
+
+    ``source`` ("the archive a.tar.gz"): the database is a copy being brought in from there,
+    so errors name it and say the memory was not changed, instead of advising about ``db``.
+    """
+    check_header(db, source)
     try:
         conn = _ro_connect(db)
         try:
             if verify:
                 problems = [r[0] for r in conn.execute("PRAGMA quick_check(5)")]
                 if problems != ["ok"]:
-                    raise _corrupt(db, "; ".join(problems))
+                    raise _corrupt(db, "; ".join(problems), source)
             version = int(conn.execute("PRAGMA user_version").fetchone()[0])
             app_id = int(conn.execute("PRAGMA application_id").fetchone()[0])
             tables = int(conn.execute("SELECT count(*) FROM sqlite_schema").fetchone()[0])
@@ -102,14 +118,25 @@ def inspect(db: Path, known_version: int, *, verify: bool = True) -> int:
             conn.close()
     except sqlite3.DatabaseError as e:
         if getattr(e, "sqlite_errorname", "") in _CORRUPT_CODES:
-            raise _corrupt(db, str(e)) from e
-        raise MemoryStoreError(f"cannot read the memory database {db}: {e}") from e
+            raise _corrupt(db, str(e), source) from e
+        where = db if source is None else f"the database in {source}"
+        raise MemoryStoreError(f"cannot read {where}: {e}") from e
     if app_id != APPLICATION_ID and (app_id != 0 or version != 0 or tables != 0):
+        if source is not None:
+            raise NotAMemoryError(
+                f"the database in {source} is not a pga memory (application_id "
+                f"{app_id:#x}); the memory was not changed"
+            )
         raise NotAMemoryError(
             f"{db} is an SQLite database but not a pga memory (application_id {app_id:#x}); "
             "point --memory / PGA_MEMORY at a pga memory directory"
         )
     if version > known_version:
+        if source is not None:
+            raise MemoryVersionError(
+                f"the database in {source} has schema version {version}; this pga knows up "
+                f"to {known_version}: upgrade pga to bring it in (the memory was not changed)"
+            )
         raise MemoryVersionError(
             f"the memory at {db} has schema version {version}, but this pga knows versions up "
             f"to {known_version}. It has not been changed: upgrade pga to use it."

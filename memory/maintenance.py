@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -27,6 +28,8 @@ ARCHIVE_FORMAT_VERSION = 1
 #: Name of the top directory inside an exported archive.
 ARCHIVE_ROOT = "pga-memory"
 MANIFEST = "manifest.json"
+#: Names ``export`` writes (lower case): gzip-compressed, or a plain tar.
+ARCHIVE_SUFFIXES = (".tar.gz", ".tgz", ".tar")
 #: Orphan files younger than this may belong to a transaction still in flight elsewhere [s].
 GC_MIN_AGE = 3600.0
 #: A backup retries when a concurrent change in another process deleted a file under it.
@@ -64,6 +67,15 @@ def referenced_blobs(conn: sqlite3.Connection) -> list[tuple[str, int, str]]:
             " WHERE denoised_path IS NOT NULL"
         )
     return [(str(r[0]), int(r[1]), str(r[2])) for r in conn.execute(sql)]
+
+
+def _refuse_parent(dest: Path, what: str) -> None:
+    """A missing parent is refused, not made: a typo (or an unmounted disk) must not grow a
+    new folder tree."""
+    if not dest.parent.exists():
+        raise MemoryStoreError(f"no such folder: {dest.parent} (for the {what} {dest})")
+    if not dest.parent.is_dir():
+        raise MemoryStoreError(f"cannot write the {what} to {dest}: {dest.parent} is not a folder")
 
 
 def _fsync_file(path: Path) -> None:
@@ -113,6 +125,7 @@ class MaintenanceMixin(Base):
             problems += [
                 f"missing file: {rel} ({w} {i})" for w, i, rel in missing if (w, i, rel) in still
             ]
+        problems += self._voice_file_problems(refs)
         for emb_id, rel, n_rows, dim, max_row, other_encoder, other_image in embeddings:
             if other_encoder:
                 problems.append(f"embedding file {emb_id}: nodes with another encoder_id")
@@ -134,6 +147,23 @@ class MaintenanceMixin(Base):
                 problems.append(
                     f"embedding file {rel} has {n_rows} rows; a node uses row {max_row}"
                 )
+        return problems
+
+    def _voice_file_problems(self, refs: list[tuple[str, int, str]]) -> list[str]:
+        """Voice profile files that are there but empty or unreadable. Whether one is a valid
+        adaptation is the recogniser's to say (``agent.voice.adapt.check_mllr``)."""
+        problems: list[str] = []
+        for what, user, rel in refs:
+            if what != "voice profile" or not self._blobs.exists(rel):
+                continue  # a missing one is reported above
+            try:
+                with open(self._blobs.abspath(rel), "rb") as f:
+                    empty = not f.read(1)
+            except OSError as e:
+                problems.append(f"unreadable voice profile file: {rel} (user {user}): {e}")
+                continue
+            if empty:
+                problems.append(f"damaged voice profile file: {rel} (user {user}) is empty")
         return problems
 
     def stats(self) -> MemoryStats:
@@ -213,14 +243,26 @@ class MaintenanceMixin(Base):
         """Copy the memory to the new directory ``dest``: the database through SQLite's backup
         API (consistent while the memory is in use) and every file it refers to.
 
-        ``dest`` must not exist or be empty; the result opens with ``Memory.open(dest)``.
+        ``dest`` must not exist or be empty, and its parent folder must exist; the result
+        opens with ``Memory.open(dest)``.
         """
         target = Path(dest).expanduser()
         if target.exists() and (not target.is_dir() or any(target.iterdir())):
             raise MemoryExistsError(f"{target} exists and is not an empty directory")
         if self._tx.active:
             raise MemoryStoreError("backup() cannot run inside a transaction")
-        make_dirs(target.parent)
+        _refuse_parent(target, "backup")
+        try:
+            return self._backup_into(target)
+        except MemoryStoreError:
+            raise
+        except OSError as e:  # staging is gone already; nothing else was written
+            raise MemoryStoreError(
+                f"cannot write the backup to {target}: {e.strerror or e}"
+            ) from None
+
+    def _backup_into(self, target: Path) -> Path:
+        """:meth:`backup` into ``target``, whose parent exists; OS errors as they come."""
         for attempt in range(_BACKUP_ATTEMPTS):
             staging = target.with_name(f".{target.name}.backup-{uuid.uuid4().hex}")
             try:
@@ -257,52 +299,68 @@ class MaintenanceMixin(Base):
         return True
 
     def export(self, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
-        """Write the whole memory as one tar archive (``.tar.gz``/``.tgz`` compresses).
+        """Write the whole memory as one tar archive: ``.tar.gz``/``.tgz`` compressed, ``.tar``
+        not; other names are refused, as is a parent folder that does not exist.
 
         The archive holds ``pga-memory/manifest.json``, ``pga-memory/memory.sqlite3`` and
         ``pga-memory/blobs/...``; ``Memory.import_`` reads it back.
         """
         out = Path(path).expanduser()
+        if not out.name.lower().endswith(ARCHIVE_SUFFIXES):  # a .zip that is a tar misleads
+            raise MemoryStoreError(
+                f"cannot export to {out}: a memory archive is named .tar.gz (or .tgz; .tar "
+                "for no compression)"
+            )
         if out.exists() and not overwrite:
             raise MemoryExistsError(f"{out} exists; choose another name or pass overwrite=True")
-        make_dirs(out.parent)
+        _refuse_parent(out, "export")
         staging = out.with_name(f".{out.name}.export-{uuid.uuid4().hex}")
         tmp_archive = out.with_name(f"{TMP_PREFIX}{uuid.uuid4().hex}-{out.name}")
         try:
-            snapshot = self.backup(staging / ARCHIVE_ROOT)
-            stats = self.stats()
-            manifest = {
-                "format": ARCHIVE_FORMAT,
-                "format_version": ARCHIVE_FORMAT_VERSION,
-                "schema_version": self.schema_version,
-                "exported": time.time(),
-                "source": str(self.root),
-                "counts": {
-                    "users": stats.users,
-                    "objects": stats.objects,
-                    "images": sum(stats.images.values()),
-                    "nodes": stats.nodes,
-                    "models": sum(stats.models.values()),
-                },
-            }
-            (snapshot / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
-            gz = out.name.endswith((".tar.gz", ".tgz"))
-            with tarfile.open(tmp_archive, "w:gz" if gz else "w") as tar:
-                tar.add(snapshot / MANIFEST, f"{ARCHIVE_ROOT}/{MANIFEST}")
-                tar.add(snapshot / DB_NAME, f"{ARCHIVE_ROOT}/{DB_NAME}")
-                for rel in sorted(
-                    p.relative_to(snapshot).as_posix()
-                    for p in snapshot.rglob("*")
-                    if p.is_file() and p.name not in (MANIFEST, DB_NAME)
-                ):
-                    tar.add(snapshot / rel, f"{ARCHIVE_ROOT}/{rel}")
-            _fsync_file(tmp_archive)
+            staging.mkdir()
+            self._write_archive(staging, tmp_archive)
             os.replace(tmp_archive, out)
             fsync_dir(out.parent)
+        except MemoryStoreError:
+            raise
+        except OSError as e:
+            raise MemoryStoreError(f"cannot write the export to {out}: {e.strerror or e}") from None
         finally:
-            tmp_archive.unlink(missing_ok=True)
+            with contextlib.suppress(OSError):  # cleaning up must not hide the first error
+                tmp_archive.unlink(missing_ok=True)
             shutil.rmtree(staging, ignore_errors=True)
         return out
+
+    def _write_archive(self, staging: Path, tmp_archive: Path) -> None:
+        """Snapshot into ``staging`` and tar it (with its manifest) to ``tmp_archive``."""
+        snapshot = self._backup_into(staging / ARCHIVE_ROOT)
+        stats = self.stats()
+        manifest = {
+            "format": ARCHIVE_FORMAT,
+            "format_version": ARCHIVE_FORMAT_VERSION,
+            "schema_version": self.schema_version,
+            "exported": time.time(),
+            "source": str(self.root),
+            "counts": {
+                "users": stats.users,
+                "objects": stats.objects,
+                "images": sum(stats.images.values()),
+                "nodes": stats.nodes,
+                "models": sum(stats.models.values()),
+            },
+        }
+        (snapshot / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+        gz = tmp_archive.name.lower().endswith((".tar.gz", ".tgz"))
+        with tarfile.open(tmp_archive, "w:gz" if gz else "w") as tar:
+            tar.add(snapshot / MANIFEST, f"{ARCHIVE_ROOT}/{MANIFEST}")
+            tar.add(snapshot / DB_NAME, f"{ARCHIVE_ROOT}/{DB_NAME}")
+            for rel in sorted(
+                p.relative_to(snapshot).as_posix()
+                for p in snapshot.rglob("*")
+                if p.is_file() and p.name not in (MANIFEST, DB_NAME)
+            ):
+                tar.add(snapshot / rel, f"{ARCHIVE_ROOT}/{rel}")
+        _fsync_file(tmp_archive)
 
     @property
     def schema_version(self) -> int:

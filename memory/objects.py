@@ -10,6 +10,13 @@ from memory.base import Base, clean_name, name_key
 from memory.errors import AmbiguousObjectError, DuplicateNameError, UnknownRecordError
 from memory.records import ForgetReport, ObjectRecord, UserRecord
 
+#: Words that say whose (or which) a thing is, never what it is: alone they are no name
+#: (`pga memory rename wallet "my "` must not call it "my").
+_NOT_NAMES = frozenset(
+    {"my", "mine", "your", "yours", "his", "her", "hers", "its", "our", "ours", "their"}
+    | {"theirs", "the", "a", "an"}
+)
+
 
 def _user(row: sqlite3.Row) -> UserRecord:
     return UserRecord(id=row["id"], name=row["name"], created=row["created"])
@@ -102,6 +109,7 @@ class ObjectsMixin(Base):
         phrases = _clean_paraphrases(cleaned, paraphrases)
         with self._tx() as conn:
             owner_id = self._owner_id(owner)
+            self._refuse_not_a_name(conn, cleaned)
             self._refuse_duplicate(conn, owner_id, cleaned, None)
             now = self._now()
             cur = conn.execute(
@@ -118,6 +126,19 @@ class ObjectsMixin(Base):
                 ),
             )
             return _object(cur.fetchone())
+
+    @staticmethod
+    def _refuse_not_a_name(conn: sqlite3.Connection, name: str) -> None:
+        """Refuse "my", "the" or "Anna's" (a user of this memory) as an object's whole name."""
+        key = name_key(name)
+        whose = key[:-2] if key.endswith(("'s", "\u2019s")) else None
+        if key in _NOT_NAMES or (
+            whose and conn.execute("SELECT 1 FROM users WHERE name_key = ?", (whose,)).fetchone()
+        ):
+            raise ValueError(
+                f"{name!r} is not an object name: it says whose (or which) it is, not what it "
+                "is, like 'wallet'"
+            )
 
     def _refuse_duplicate(
         self, conn: sqlite3.Connection, owner: int, name: str, except_id: int | None
@@ -178,6 +199,7 @@ class ObjectsMixin(Base):
         cleaned = clean_name(new_name, "object name")
         with self._tx() as conn:
             obj = self.get_object(object_id)
+            self._refuse_not_a_name(conn, cleaned)
             self._refuse_duplicate(conn, obj.owner, cleaned, obj.id)
             phrases = _clean_paraphrases(cleaned, obj.paraphrases)
             cur = conn.execute(

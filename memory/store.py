@@ -11,7 +11,15 @@ from pathlib import Path
 from types import TracebackType
 from typing import ClassVar
 
-from memory.archive import copy_backup, extract_archive, refuse_existing, staging_dir, swap_in
+from memory.archive import (
+    check_archive_source,
+    check_backup_source,
+    copy_backup,
+    extract_archive,
+    refuse_existing,
+    staging_dir,
+    swap_in,
+)
 from memory.db import connect, create_database, inspect, migrate, pre_migration_backup
 from memory.errors import MemoryCorruptError, MemoryStoreError
 from memory.graph import NodesMixin
@@ -134,11 +142,12 @@ class Memory(TeachMixin, ImagesMixin, NodesMixin, ModelsMixin, VoicesMixin, Main
         if source.resolve() == target.resolve():
             raise MemoryStoreError(f"{source} is the memory to restore into; pick another path")
         cls._refuse_open(target)
+        check_backup_source(source)  # a mistyped source is named before an existing memory
         refuse_existing(target, overwrite)
         staging = staging_dir(target, "restore")
         try:
             copy_backup(source, staging, check_migrations(migrations))
-            return cls._install(staging, target, overwrite, migrations)
+            return cls._install(staging, target, overwrite, migrations, f"the backup {source}")
         finally:
             shutil.rmtree(staging, ignore_errors=True)
 
@@ -157,14 +166,14 @@ class Memory(TeachMixin, ImagesMixin, NodesMixin, ModelsMixin, VoicesMixin, Main
         memory is only ever moved aside (with ``overwrite``), never deleted.
         """
         target = resolve_memory_dir(path)
+        source = Path(archive).expanduser()
         cls._refuse_open(target)
+        check_archive_source(source)  # a mistyped source is named before an existing memory
         refuse_existing(target, overwrite)
         staging = staging_dir(target, "import")
         try:
-            root = extract_archive(
-                Path(archive).expanduser(), staging, check_migrations(migrations)
-            )
-            return cls._install(root, target, overwrite, migrations)
+            root = extract_archive(source, staging, check_migrations(migrations))
+            return cls._install(root, target, overwrite, migrations, f"the archive {source}")
         finally:
             shutil.rmtree(staging, ignore_errors=True)
 
@@ -180,14 +189,27 @@ class Memory(TeachMixin, ImagesMixin, NodesMixin, ModelsMixin, VoicesMixin, Main
 
     @classmethod
     def _install(
-        cls, staged: Path, target: Path, overwrite: bool, migrations: Sequence[Migration]
+        cls,
+        staged: Path,
+        target: Path,
+        overwrite: bool,
+        migrations: Sequence[Migration],
+        source: str,
     ) -> Memory:
-        with cls.open(staged, migrations=migrations) as staged_memory:
+        """Open the staged copy (``source`` says what it came from), check it, swap it in."""
+        db = staged / DB_NAME
+        if not db.is_file():  # open() would make an empty memory and swap that in
+            raise MemoryCorruptError(
+                f"{source} has no database, so it is not a pga memory; the memory was not changed"
+            )
+        # errors name what the person gave, not the staging folder (deleted by then)
+        inspect(db, check_migrations(migrations), source=source)
+        with cls.open(staged, migrations=migrations, verify=False) as staged_memory:
             problems = staged_memory.check()
         if problems:
             raise MemoryCorruptError(
-                f"the memory to bring in fails its check ({len(problems)} problems; first: "
-                f"{problems[0]}); nothing was replaced"
+                f"{source} fails its check ({len(problems)} problems; first: "
+                f"{problems[0]}); the memory was not changed"
             )
         replaced = swap_in(staged, target, overwrite)
         memory = cls.open(target, migrations=migrations)

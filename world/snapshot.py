@@ -48,7 +48,7 @@ def snapshot(
     if problems:
         raise RuntimeError("the scene did not settle: " + "; ".join(problems))
     written = [Path(out)]
-    written[0].parent.mkdir(parents=True, exist_ok=True)  # as `pga memory export` does
+    written[0].parent.mkdir(parents=True, exist_ok=True)  # a new folder for the pictures
     Image.fromarray(frame.rgb).save(written[0])
     if depth_out is not None:
         written.append(Path(depth_out))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ipaddress
 import os
+import re
 import secrets
 import shutil
 import subprocess
@@ -73,8 +74,13 @@ def _openssl(*args: str, cwd: Path) -> None:
 
 
 def _private_dir(path: Path) -> None:
-    path.mkdir(parents=True, exist_ok=True, mode=0o700)
-    os.chmod(path, 0o700)
+    if path.exists() and not path.is_dir():
+        raise SetupError(f"{path} is a file, not a folder: give a folder for the certificates")
+    try:
+        path.mkdir(parents=True, exist_ok=True, mode=0o700)
+        os.chmod(path, 0o700)
+    except OSError as exc:  # a file where a parent folder should be, no permission
+        raise SetupError(f"cannot make the folder {path}: {exc.strerror or exc}") from None
 
 
 def _new_key_and_csr(key: Path, csr: Path, cn: str, cwd: Path) -> None:
@@ -126,11 +132,71 @@ def _sign(csr: Path, out: Path, ext: str, paths: CertPaths) -> None:
         csr.unlink(missing_ok=True)
 
 
+# A host name as a certificate's subjectAltName holds it: dot-separated labels of letters,
+# digits and '-' (a leading '*.' for a wildcard), so no ',' or ':' that would add entries.
+_LABEL = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
+_DNS = re.compile(rf"^(\*\.)?{_LABEL}(\.{_LABEL})*$")
+
+
+def check_request(
+    root: Path,
+    clients: Sequence[str] = (),
+    server_ips: Sequence[str] = (),
+    server_dns: Sequence[str] = (),
+) -> None:
+    """SetupError for a request `make_certs` cannot carry out — a file where the folder
+    should be, an address that is not one, a bad device name — before anything is written."""
+    root = Path(root)
+    if root.exists() and not root.is_dir():
+        raise SetupError(f"{root} is a file, not a folder: give a folder for the certificates")
+    there = next(p for p in root.absolute().parents if p.exists())  # the folders to make go here
+    if not there.is_dir():
+        raise SetupError(f"cannot make the folder {root}: {there} is a file")
+    for ip in server_ips:
+        try:
+            ipaddress.ip_address(ip)
+        except ValueError:
+            raise SetupError(
+                f"--server-ip {ip!r} is not an IP address (e.g. 192.168.1.20); give a host "
+                "name with --server-dns"
+            ) from None
+    for name in server_dns:
+        if not _DNS.match(name) or len(name) > 253:
+            raise SetupError(f"--server-dns {name!r} is not a host name (e.g. robot.local)")
+    for name in clients:
+        try:
+            check_user(name)
+        except ValueError as exc:
+            raise SetupError(f"--client: {exc}") from None
+
+
+def kept_files(
+    root: Path,
+    clients: Sequence[str] = (),
+    server_ips: Sequence[str] = (),
+    server_dns: Sequence[str] = (),
+) -> list[str]:
+    """What `make_certs` would keep as it is in `root`, one line each, saying how to make it
+    again where the request asks for something the kept file may lack."""
+    paths = CertPaths(Path(root))
+    out = []
+    if paths.ca.exists():
+        out.append(f"kept {paths.ca} and {paths.ca_key} (the home CA; the devices trust it)")
+    if paths.server_cert.exists():
+        line = f"kept {paths.server_cert} and {paths.server_key}"
+        if server_ips or server_dns:
+            line += (
+                " — it keeps the addresses it was made with, which may not be those given now; "
+                f"to make it with them, delete {paths.server_cert.name} and "
+                f"{paths.server_key.name} and run this again (the CA and devices stay)"
+            )
+        out.append(line)
+    out += [f"kept {paths.client_cert(n)}" for n in clients if paths.client_cert(n).exists()]
+    return out
+
+
 def _san(ips: Sequence[str], dns: Sequence[str]) -> str:
-    entries = []
-    for ip in dict.fromkeys(["127.0.0.1", *ips]):
-        ipaddress.ip_address(ip)  # ValueError on a typo
-        entries.append(f"IP:{ip}")
+    entries = [f"IP:{ip}" for ip in dict.fromkeys(["127.0.0.1", *ips])]
     entries += [f"DNS:{d}" for d in dict.fromkeys(["localhost", *dns])]
     return ",".join(entries)
 
@@ -142,8 +208,10 @@ def make_certs(
     server_dns: Sequence[str] = (),
 ) -> list[Path]:
     """Create what is missing in `root`: the CA, the server certificate, the clients'
-    certificates. Returns the files written."""
-    paths = CertPaths(Path(root))
+    certificates. Returns the files written; nothing is written for a bad request
+    (`check_request`)."""
+    check_request(root, clients, server_ips, server_dns)
+    paths = CertPaths(Path(root).absolute())  # openssl runs in it: a relative path would not do
     _private_dir(paths.root)
     written: list[Path] = []
     if not paths.ca.exists():

@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 import logging
 import queue
-import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -84,15 +83,19 @@ def transcribe_with_voice(wav: bytes, memory: Any = None, speaker: str | None = 
     """Speech to text with `agent.voice.transcribe_wav`, where it is installed (its grammar
     built from `memory`'s names when given, with `speaker`'s voice profile if they have one)."""
     try:
-        from agent.voice import transcribe_wav
+        from agent.voice import transcribe
+        from agent.voice.audio import SAMPLE_RATE, from_wav_bytes
     except ImportError:
         raise BadRequest(
             'this agent has no speech recognition installed (agent.voice); send {"text": …}'
         ) from None
-    with tempfile.NamedTemporaryFile(suffix=".wav") as f:
-        f.write(wav)
-        f.flush()
-        return transcribe_wav(f.name, memory=memory, speaker=speaker)
+    from agent.voice.audio import AudioError
+
+    try:  # decoded from the bytes: no temporary file, whose name an error would show
+        audio = from_wav_bytes(wav)
+    except AudioError as exc:
+        raise BadRequest(f"the audio cannot be used: {exc}") from None
+    return transcribe(audio, SAMPLE_RATE, memory=memory, speaker=speaker)
 
 
 class RemoteServer:

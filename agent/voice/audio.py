@@ -75,8 +75,9 @@ def from_wav_bytes(data: bytes) -> np.ndarray:
             rate, channels, width = w.getframerate(), w.getnchannels(), w.getsampwidth()
             frames = w.readframes(w.getnframes())
     except (wave.Error, EOFError) as exc:
+        why = str(exc) or "it ends before its header does"  # a cut-off file: a bare EOFError
         raise AudioError(
-            f"not a PCM WAV file ({exc}); convert it with: sox in.x -b 16 out.wav"
+            f"not a PCM WAV file ({why}); convert it with: sox in.x -b 16 out.wav"
         ) from None
     dtype = {1: np.uint8, 2: np.int16, 4: np.int32}.get(width)
     if dtype is None:
@@ -96,7 +97,10 @@ def read_wav(path: str | Path) -> np.ndarray:
         data = Path(path).read_bytes()
     except OSError as exc:
         raise AudioError(f"cannot read {path}: {exc.strerror or exc}") from None
-    return from_wav_bytes(data)
+    try:
+        return from_wav_bytes(data)
+    except AudioError as exc:  # say which file
+        raise AudioError(f"cannot use {path}: {exc}") from None
 
 
 def to_wav_bytes(audio: np.ndarray, rate: int = SAMPLE_RATE) -> bytes:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from agent.dialogue import DialogueManager, State
@@ -161,11 +162,12 @@ def test_pga_say_audio_heard_unsurely_asks_and_stops(monkeypatch, tmp_path, caps
     heard = Transcript("get my keys", 0.6, True)  # trusted, under confirm_below
     speakers: list = []
 
-    def transcribe_wav(path, memory=None, speaker=None):
+    def transcribe(audio, rate, memory=None, speaker=None):
         speakers.append(speaker)  # whose voice profile to use
         return heard
 
-    monkeypatch.setattr(agent.voice, "transcribe_wav", transcribe_wav)
+    monkeypatch.setattr(agent.voice, "read_wav", lambda path: np.zeros(16000, np.int16))
+    monkeypatch.setattr(agent.voice, "transcribe", transcribe)
     monkeypatch.setattr(agent.service, "AgentService", Service)
     args = argparse.Namespace(text=None, audio="x.wav", memory=str(tmp_path / "m"),
                               household="demo", connect=None, user=None)  # fmt: skip
@@ -174,6 +176,22 @@ def test_pga_say_audio_heard_unsurely_asks_and_stops(monkeypatch, tmp_path, caps
     assert speakers == ["Alex"]  # the demo household's speaker, as the agent will assume
     out = capsys.readouterr().out
     assert "Did you say" in out and 'type it: pga say "get my keys"' in out
+
+
+def test_pga_say_audio_refuses_words_too_and_a_bad_file_before_the_memory(tmp_path, capsys) -> None:
+    import argparse
+
+    from agent.talk_cli import _say
+    from agent.voice import AudioError
+
+    mem = tmp_path / "typo"
+    args = argparse.Namespace(text="hello", audio=str(tmp_path / "a.wav"), memory=str(mem),
+                              household="demo", connect=None, user=None)  # fmt: skip
+    assert _say(args) == 2
+    assert "not both" in capsys.readouterr().err
+    with pytest.raises(AudioError, match="cannot read"):
+        _say(argparse.Namespace(**{**vars(args), "text": None}))
+    assert not mem.exists()  # nothing made at the mistyped path
 
 
 def test_an_open_question_is_answered_only_by_the_person_asked() -> None:

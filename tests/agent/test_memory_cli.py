@@ -83,7 +83,7 @@ def test_forget_without_a_terminal_needs_yes(mem_dir, capsys, monkeypatch) -> No
 
 
 def test_export_over_a_file_says_force(mem_dir, tmp_path, capsys) -> None:
-    out = tmp_path / "memory.zip"
+    out = tmp_path / "memory.tar.gz"
     out.write_bytes(b"keep me")
     assert main(["memory", "--memory", str(mem_dir), "export", str(out)]) == 2
     assert "pass --force" in capsys.readouterr().err
@@ -93,7 +93,7 @@ def test_export_over_a_file_says_force(mem_dir, tmp_path, capsys) -> None:
 
 
 def test_the_damaged_memory_message_gives_commands_that_work(mem_dir, tmp_path, capsys) -> None:
-    archive = tmp_path / "copy.zip"
+    archive = tmp_path / "copy.tar.gz"
     assert main(["memory", "--memory", str(mem_dir), "export", str(archive)]) == 0
     (mem_dir / DB_NAME).write_bytes(b"not a database" * 100)
     assert main(["memory", "--memory", str(mem_dir), "list"]) == 2

@@ -124,7 +124,7 @@ def test_import_refuses_bad_archives_and_replaces_nothing(tmp_path: Path, mem: M
     with pytest.raises(MemoryCorruptError):
         Memory.import_(broken, mem.root, overwrite=True)
     (tmp_path / "junk.tar").write_bytes(b"not a tar")
-    with pytest.raises(MemoryCorruptError, match="not a readable"):
+    with pytest.raises(MemoryCorruptError, match="not a pga memory archive"):
         Memory.import_(tmp_path / "junk.tar", mem.root, overwrite=True)
     with Memory.open(mem.root) as still:
         assert [o.name for o in still.list_objects()] == ["wallet"]
