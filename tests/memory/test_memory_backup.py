@@ -89,7 +89,8 @@ def test_export_and_import_round_trip(tmp_path: Path, mem: Memory, png) -> None:
 
 
 def _tar(path: Path, members: dict[str, bytes]) -> Path:
-    with tarfile.open(path, "w") as tar:
+    """An archive of exactly these members (gzipped when the name says .gz)."""
+    with tarfile.open(path, "w:gz" if path.name.endswith(".gz") else "w") as tar:
         for name, data in members.items():
             info = tarfile.TarInfo(name)
             info.size = len(data)

@@ -4,11 +4,8 @@ not names, and voice profile files that are damaged."""
 
 from __future__ import annotations
 
-import io
 import json
 import sys
-import tarfile
-import time
 from pathlib import Path
 
 import pytest
@@ -16,18 +13,9 @@ import pytest
 from memory import Memory, MemoryCorruptError, MemoryStoreError
 from memory.paths import DB_NAME
 from memory.schema import MIGRATIONS
+from tests.memory.test_memory_backup import _tar
 
 MANIFEST = {"format": "pga-memory", "format_version": 1, "schema_version": 1}
-
-
-def _tar(path: Path, members: dict[str, bytes]) -> Path:
-    with tarfile.open(path, "w:gz" if path.name.endswith(".gz") else "w") as tar:
-        for name, data in members.items():
-            info = tarfile.TarInfo(name)
-            info.size = len(data)
-            info.mtime = int(time.time())
-            tar.addfile(info, io.BytesIO(data))
-    return path
 
 
 @pytest.fixture
