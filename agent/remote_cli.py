@@ -23,10 +23,6 @@ NO_TERMINAL_SERVE = (
     "no terminal to ask for the password: pipe it in, one line, with --password-stdin"
 )
 NO_PASSWORD_ON_STDIN = "no password on stdin: pipe it in as one line"
-NO_TERMINAL_REMOTE = (
-    "no terminal to ask for the password (--ask-password): give it with --password-file FILE, "
-    "a file whose first line is the password (--password-file /dev/stdin reads it from a pipe)"
-)
 
 
 def add_parsers(sub: Any, endpoint: str | None = None, robot: str = "sim") -> None:
@@ -186,18 +182,10 @@ def _terminal(name: str) -> Any:
 
     def run(args: argparse.Namespace) -> int:
         from agent.remote import terminal
-        from agent.remote.errors import SetupError
 
         if name == "say":
             _check_say(args)
-        try:
-            return int(getattr(terminal, name)(args))
-        except EOFError:
-            # the password prompt is the only read that lets end-of-input through (chat ends
-            # on its own): it found no terminal and nothing on stdin
-            if not args.ask_password:
-                raise
-            raise SetupError(NO_TERMINAL_REMOTE) from None
+        return int(getattr(terminal, name)(args))  # no terminal for a password: terminal.login
 
     return run
 

@@ -16,6 +16,10 @@ from agent.remote.errors import RequestRefused, SetupError
 from agent.remote.security import Login
 
 CHAT_EVENTS = ("progress", "motion", "grasp", "image", "memory")  # the replies come as answers
+NO_TERMINAL = (
+    "no terminal to ask for the password (--ask-password): give it with --password-file FILE, "
+    "a file whose first line is the password (--password-file /dev/stdin reads it from a pipe)"
+)
 
 
 def login(args: argparse.Namespace) -> Login:
@@ -27,7 +31,10 @@ def login(args: argparse.Namespace) -> Login:
         except (OSError, IndexError):
             raise SetupError(f"cannot read a password from {args.password_file}") from None
     elif args.ask_password:
-        password = getpass.getpass(f"password for {args.user}: ")
+        try:
+            password = getpass.getpass(f"password for {args.user}: ")
+        except EOFError:  # no terminal, and nothing on stdin (`pga remote …`, `pga chat --agent`)
+            raise SetupError(NO_TERMINAL) from None
     return Login(args.user, password, args.tls_cert, args.tls_key, args.ca)
 
 

@@ -129,3 +129,17 @@ def test_remote_say_refuses_words_and_audio_together(tmp_path: Path, capsys) -> 
     wav.write_bytes(b"")
     assert main(["remote", "say", "hello", "--audio", str(wav), "--user", "Alex"]) == 2
     assert "not both" in capsys.readouterr().err
+
+
+def test_chat_agent_ask_password_without_a_terminal_is_one_clear_line(monkeypatch, capsys):
+    """`pga chat --agent` logs in the same way (`agent.remote.terminal.login`): no terminal
+    for the password is said before the chat's screen opens."""
+    from tui.cli import main as chat_main
+
+    def no_terminal(prompt: str = "") -> str:
+        raise EOFError
+
+    monkeypatch.setattr(getpass, "getpass", no_terminal)
+    argv = ["chat", "--agent", "tcp/127.0.0.1:9", "--user", "Alex", "--ask-password"]
+    assert chat_main(argv) == 2
+    assert "no terminal to ask for the password" in capsys.readouterr().err

@@ -416,6 +416,17 @@ def test_prompts_out_refuses_what_is_not_a_new_folder(mem_dir: Path, tmp_path: P
     assert afile.read_text() == "x"
 
 
+def test_prompts_for_someone_not_in_the_memory_say_so(mem_dir: Path, capsys) -> None:
+    base = ["voice", "prompts", "--memory", str(mem_dir), "--count", "5", "--user"]
+    assert main([*base, "Anna"]) == 0
+    assert "not in this memory" not in capsys.readouterr().err
+    assert main([*base, "Anan"]) == 0  # the prompts, and a note about the name
+    out, err = capsys.readouterr()
+    assert len(out.splitlines()) == 5 and "Anan is not in this memory yet" in err
+    with Memory.open(mem_dir) as mem:
+        assert [u.name for u in mem.list_users()] == ["Anna"]  # nobody added
+
+
 def test_status_flags_a_damaged_profile(mem_dir: Path, capsys) -> None:
     with Memory.open(mem_dir) as mem:
         mem.set_voice_profile(mem.get_user("Anna").id, b"garbage")
