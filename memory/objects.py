@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import logging
 import sqlite3
 from collections.abc import Iterable
 
 from memory.base import Base, clean_name, name_key
 from memory.errors import AmbiguousObjectError, DuplicateNameError, UnknownRecordError
 from memory.records import ForgetReport, ObjectRecord, UserRecord
+
+log = logging.getLogger(__name__)
 
 #: Words that say whose (or which) a thing is, never what it is: alone they are no name
 #: (`pga memory rename wallet "my "` must not call it "my").
@@ -34,14 +37,22 @@ def _object(row: sqlite3.Row) -> ObjectRecord:
     )
 
 
-def _clean_paraphrases(name: str, paraphrases: Iterable[str]) -> list[str]:
-    """Cleaned, without duplicates (case-insensitive) and without the name itself."""
+def _clean_paraphrases(name: str, paraphrases: Iterable[str], drop_bad: bool = False) -> list[str]:
+    """Cleaned, without duplicates (case-insensitive) and without the name itself.
+    ``drop_bad``: leave out (instead of refusing) ones that are no longer accepted — stored
+    by an older pga, e.g. with control characters — so the object can still be renamed."""
     if isinstance(paraphrases, str):
         raise TypeError("paraphrases must be a list of strings, not one string")
     seen = {name_key(name)}
     out: list[str] = []
     for p in paraphrases:
-        cleaned = clean_name(p, "paraphrase")
+        try:
+            cleaned = clean_name(p, "paraphrase")
+        except ValueError:
+            if not drop_bad:
+                raise
+            log.warning("dropped a stored paraphrase that is no longer accepted: %r", p)
+            continue
         key = name_key(cleaned)
         if key not in seen:
             seen.add(key)
@@ -201,7 +212,7 @@ class ObjectsMixin(Base):
             obj = self.get_object(object_id)
             self._refuse_not_a_name(conn, cleaned)
             self._refuse_duplicate(conn, obj.owner, cleaned, obj.id)
-            phrases = _clean_paraphrases(cleaned, obj.paraphrases)
+            phrases = _clean_paraphrases(cleaned, obj.paraphrases, drop_bad=True)
             cur = conn.execute(
                 "UPDATE objects SET name = ?, name_key = ?, paraphrases = ?, updated = ? "
                 "WHERE id = ? RETURNING *",

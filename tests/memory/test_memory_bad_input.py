@@ -215,6 +215,20 @@ def test_a_name_with_control_characters_is_refused(mem: Memory, bad) -> None:
     assert mem.rename_object(wallet.id, "my\tpurse").name == "my purse"  # whitespace: collapsed
 
 
+def test_an_object_with_a_paraphrase_stored_before_the_rule_can_still_be_renamed(
+    mem: Memory,
+) -> None:
+    anna = mem.ensure_user("Anna")
+    wallet = mem.add_object(anna.id, "wallet", ["purse"])
+    with mem._tx() as conn:  # as an older pga could store it
+        conn.execute(
+            "UPDATE objects SET paraphrases = ? WHERE id = ?",
+            (json.dumps(["purse", "\x1b[31mred"]), wallet.id),
+        )
+    renamed = mem.rename_object(wallet.id, "billfold")
+    assert renamed.name == "billfold" and tuple(renamed.paraphrases) == ("purse",)
+
+
 @pytest.mark.parametrize("bad", ["my", "My ", "the", "Anna's", "anna\u2019s"])
 def test_a_name_that_only_says_whose_is_refused(mem: Memory, bad) -> None:
     anna = mem.ensure_user("Anna")
