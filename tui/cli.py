@@ -93,6 +93,10 @@ def run_chat(args: argparse.Namespace) -> int:
     from agent.service import AgentService, ServiceConfig
     from tui.app import ChatApp  # imports textual-image, before App.run()
 
+    problem = _memory_problem(memory_path(args.memory))
+    if problem:  # said here: once the chat's screen is up, it would only reach the log
+        print(f"pga: {problem}", file=sys.stderr)
+        return 2
     cfg = ServiceConfig(
         household=args.household,
         memory=memory_path(args.memory),
@@ -110,6 +114,21 @@ def run_chat(args: argparse.Namespace) -> int:
         print("pga: stopping the robot…", file=sys.stderr)
         service.close()
     return app.return_code or 0
+
+
+def _memory_problem(path) -> str | None:
+    """Why the memory at `path` cannot be opened (damaged, from a newer pga, not a pga
+    memory), or None; a folder with no memory yet is fine (the agent makes it)."""
+    from memory import Memory, MemoryStoreError
+    from memory.paths import DB_NAME
+
+    if not (path / DB_NAME).exists():
+        return None
+    try:
+        with Memory.open(path):
+            return None
+    except MemoryStoreError as exc:
+        return str(exc)
 
 
 def run_remote_chat(args: argparse.Namespace) -> int:

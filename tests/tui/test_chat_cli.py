@@ -60,6 +60,25 @@ def test_options_reach_the_service_config_and_the_service_is_closed(monkeypatch,
     assert app.service is svc and app.household == "kim" and app.voice
 
 
+def test_a_damaged_memory_is_said_before_the_screen_opens(monkeypatch, tmp_path, capsys):
+    import agent.service
+    from memory.paths import DB_NAME
+
+    mem = tmp_path / "m"
+    mem.mkdir()
+    (mem / DB_NAME).write_bytes(b"not a database" * 100)
+
+    def no_service(cfg):
+        raise AssertionError("the agent must not start on a damaged memory")
+
+    monkeypatch.setattr(agent.service, "AgentService", no_service)
+    monkeypatch.setattr(cli, "_log_to_file", lambda path, verbose: None)
+    assert cli.run_chat(_parse("--memory", str(mem))) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pga: the memory database") and "is damaged" in err
+    assert (mem / DB_NAME).read_bytes() == b"not a database" * 100  # left as it was
+
+
 def test_adding_the_parser_imports_nothing_heavy() -> None:
     code = (
         "import argparse, sys; from tui import cli; "
