@@ -116,15 +116,12 @@ def _prompt_list(mem, user: str, n: int) -> list[str]:
 
 
 def _prompts(args: argparse.Namespace) -> int:
-    from memory import UnknownRecordError
     from skills.errors import PgaError
 
     name, n = _name(args), _count(args)
     with _open(args) as mem:
         prompts = _prompt_list(mem, name, n)
-        try:
-            mem.get_user(name)
-        except UnknownRecordError:  # prompts are fine; the enrolment will ask for --add-user
+        if _known_user(mem, name, add=True) is None:  # the enrolment will ask for --add-user
             print(f"(note: {name} is not in this memory yet: enrol with --add-user, or check "
                   "the spelling)", file=sys.stderr)  # fmt: skip
     if not args.out:

@@ -82,8 +82,8 @@ def staging_dir(target: Path, what: str) -> Path:
 
 
 def copy_backup(src: Path, staging: Path, known_version: int) -> None:
-    """Copy a backup directory (or any closed memory directory) into ``staging``."""
-    check_backup_source(src)
+    """Copy a backup directory (or any closed memory directory) into ``staging``; the caller
+    has checked it first (``check_backup_source``)."""
     db = src / DB_NAME
     inspect(db, known_version, source=f"the backup {src}")
     source = sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro", uri=True)
@@ -109,8 +109,8 @@ _DAMAGED_ARCHIVE = (tarfile.TarError, EOFError, zlib.error, gzip.BadGzipFile, lz
 
 
 def extract_archive(archive: Path, staging: Path, known_version: int) -> Path:
-    """Unpack an exported archive into ``staging``; returns the memory directory inside."""
-    check_archive_source(archive)
+    """Unpack an exported archive into ``staging``; returns the memory directory inside. The
+    caller has checked it first (``check_archive_source``)."""
     try:
         with tarfile.open(archive, "r:*") as tar:
             _unpack(tar, archive, staging, known_version)
