@@ -76,7 +76,7 @@ def _say(args: argparse.Namespace) -> int:
         return 2
     if args.audio:
         from agent.service import household_speaker
-        from agent.voice import SAMPLE_RATE, read_wav, transcribe
+        from agent.voice import SAMPLE_RATE, learn_from_use, read_wav, transcribe
         from memory import Memory
 
         audio = read_wav(args.audio)  # a file that cannot be used: refused before the memory
@@ -84,6 +84,8 @@ def _say(args: argparse.Namespace) -> int:
         with Memory.open(memory_path(args.memory)) as mem:  # the grammar hears its names
             # and the speaker's voice profile, when they have one (`pga voice enrol`)
             transcript = transcribe(audio, SAMPLE_RATE, memory=mem, speaker=speaker)
+            # heard clearly: the speaker's voice profile learns from it (agent.voice.usage)
+            learned = learn_from_use(mem, speaker, transcript)
         if not transcript.text:
             print(f"pga: I heard no speech in {args.audio} — speak up, or type instead.")
             return 1
@@ -92,6 +94,8 @@ def _say(args: argparse.Namespace) -> int:
             print("pga: I didn't catch that clearly — please say it again.")
             return 1
         text, unsure = transcript.text, transcript.unsure
+        if learned:
+            print(learned)
     if not text:
         print("pga: say what? Give the words, or --audio FILE.wav", file=sys.stderr)
         return 2

@@ -3,7 +3,8 @@
 pga voice prompts --user Alex [--out DIR]     the sentences to read (DIR: one .txt each)
 pga voice enrol --user Alex                   read them into the microphone
 pga voice enrol --user Alex --recordings DIR  or from recordings: DIR/NAME.wav + NAME.txt
-pga voice status                              who has a profile
+pga voice status                              who has a profile, and what it learned from use
+pga voice learning --user Alex off|on         stop (or restart) learning from Alex's commands
 pga voice forget --user Alex                  back to the model as shipped
 """
 
@@ -24,7 +25,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         help="your voice profile: the recogniser adapted to how you speak",
         description="Teach the speech recogniser your voice: read a few sentences aloud once "
         "(`pga voice enrol`), and `pga chat --voice`, push-to-talk, `pga say --audio` and "
-        "remote audio hear you with that adaptation from then on. Nothing leaves this machine.",
+        "remote audio hear you with that adaptation from then on. It also learns from the "
+        "commands you give (`pga voice learning`). Nothing leaves this machine.",
     )
     vsub = voice.add_subparsers(dest="voice_command", required=True, metavar="WHAT")
 
@@ -53,7 +55,21 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     )
     enrol.set_defaults(func=_enrol)
     sub_parser("status", user=False, help="who has a voice profile").set_defaults(func=_status)
-    sub_parser("forget", help="delete a voice profile").set_defaults(func=_forget)
+    sub_parser("forget", help="delete a voice profile and what it learned").set_defaults(
+        func=_forget
+    )
+    from agent.voice.usage import FIRST_SOLVE, RESOLVE_EVERY
+
+    learning = sub_parser(
+        "learning",
+        help="learn (or not) from the commands a person gives",
+        description="Each command heard clearly from a person adds to what their voice profile "
+        f"is made from (statistics, no audio), and after {FIRST_SOLVE} commands, then every "
+        f"{RESOLVE_EVERY}, the profile is made again from all of them: someone who never "
+        "enrolled is heard better after a few days. On for everyone unless switched off here.",
+    )
+    learning.add_argument("state", choices=("on", "off"), help="on or off")
+    learning.set_defaults(func=_learning)
 
 
 def _open(args: argparse.Namespace):
@@ -201,6 +217,7 @@ def _enrol(args: argparse.Namespace) -> int:
     from agent.voice import vocabulary_of_memory
     from agent.voice.adapt import AdaptationError, adapt, recogniser_check
     from agent.voice.listen import NoMicrophone
+    from agent.voice.usage import start_from_enrolment
     from skills.errors import PgaError
 
     name = _name(args)
@@ -242,6 +259,8 @@ def _enrol(args: argparse.Namespace) -> int:
             user = user or mem.ensure_user(name)
             mem.set_voice_profile(user.id, adaptation.mllr.encode(), adaptation.summary(),
                                   None if denoised is None else denoised.encode())  # fmt: skip
+            # commands from now on add to this enrolment (`agent.voice.usage`)
+            start_from_enrolment(mem, user.id, adaptation)
     s = adaptation.summary()
     print(f"{'Replaced' if had else 'Made'} {user.name}'s voice profile from {s['recordings']} "
           f"recordings ({s['frames'] / 100:.0f} s). How well the model fits them (acoustic "
@@ -260,18 +279,55 @@ def _status(args: argparse.Namespace) -> int:
     import datetime as dt
 
     from agent.voice import voice_profile_of
+    from agent.voice.usage import FIRST_SOLVE
 
     with _open(args) as mem:
         users = {u.id: u.name for u in mem.list_users()}
-        profiles = mem.voice_profiles()
-        usable = {p.user_id: voice_profile_of(mem, users.get(p.user_id)) for p in profiles}
+        profiles = {p.user_id: p for p in mem.voice_profiles()}
+        usable = {u: voice_profile_of(mem, users.get(u)) for u in profiles}
+        # what is worth a line: commands learned from, or learning switched off
+        learning = {r.user_id: r for r in mem.voice_learnings() if r.commands or not r.enabled}
     if not profiles:
-        print("no voice profiles yet (`pga voice enrol --user NAME` makes one)")
-    for p in profiles:
-        when = dt.datetime.fromtimestamp(p.created).strftime("%Y-%m-%d %H:%M")
-        state = "" if usable[p.user_id] else " — UNUSABLE (damaged file): enrol again"
-        print(f"{users.get(p.user_id, '?')}: enrolled {when} from "
-              f"{p.info.get('recordings', '?')} recordings{state}")  # fmt: skip
+        print("no voice profiles yet (`pga voice enrol --user NAME` makes one; commands "
+              f"heard clearly make one too, after {FIRST_SOLVE})")  # fmt: skip
+    for uid in sorted(set(profiles) | set(learning), key=lambda u: users.get(u, "?").lower()):
+        who = users.get(uid, "?")
+        p, r = profiles.get(uid), learning.get(uid)
+        if p is not None:
+            when = dt.datetime.fromtimestamp(p.created).strftime("%Y-%m-%d %H:%M")
+            if p.info.get("source") in ("use", "enrolment and use"):
+                n = p.info.get("commands", "?")
+                made = f"made {when} from {p.info['source']} ({n} commands)"
+            else:
+                made = f"enrolled {when} from {p.info.get('recordings', '?')} recordings"
+            state = "" if usable[uid] else " — UNUSABLE (damaged file): enrol again"
+            line = f"{who}: {made}{state}"
+        else:
+            line = f"{who}: no profile yet"
+        if r is not None and not r.enabled:
+            line += "; not learning from use (`pga voice learning --user NAME on`)"
+        elif r is not None and r.commands:
+            line += f"; learned from {r.commands} commands since"
+            line += " the enrolment" if r.from_enrolment else " it started"
+        print(line)
+    return 0
+
+
+def _learning(args: argparse.Namespace) -> int:
+    from agent.voice.usage import set_learning
+
+    name, on = _name(args), args.state == "on"
+    with _open(args) as mem:
+        user = _known_user(mem, name)
+        assert user is not None
+        changed = set_learning(mem, user.id, on)
+    if on:
+        print(f"Learning {user.name}'s voice from their commands." if changed
+              else f"Already learning {user.name}'s voice from their commands.")  # fmt: skip
+    else:
+        print(f"No longer learning {user.name}'s voice from their commands (what was learned "
+              "stays; `pga voice forget` deletes it)." if changed
+              else f"Already not learning {user.name}'s voice from their commands.")  # fmt: skip
     return 0
 
 
@@ -286,5 +342,6 @@ def _forget(args: argparse.Namespace) -> int:
             print(f"{name} is not in this memory, so has no voice profile")
             return 0
         gone = mem.delete_voice_profile(user.id)
-    print(f"Deleted {user.name}'s voice profile." if gone else f"{user.name} has no voice profile")
+    print(f"Deleted {user.name}'s voice profile and what it learned from their commands."
+          if gone else f"{user.name} has no voice profile")  # fmt: skip
     return 0

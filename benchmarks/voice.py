@@ -18,7 +18,11 @@ Latency: from the last chunk fed (the end of the endpointer's tail) to the final
 Speech outside the grammar ("play some music") is decoded too: the share rejected is reported.
 
 Then the same again with each voice enrolled (`enrol_voices`, as `pga voice enrol` does it) and
-heard with its voice profile: the `*_enrolled` metrics (`--no-enrol` skips them).
+heard with its voice profile: the `*_enrolled` metrics (`--no-enrol` skips them). And with a
+profile each voice never enrolled for but grew from use (`learn_voices`: `USE_COMMANDS`
+commands of another seed, every other one at 10 dB SNR, each heard with the profile as it was
+then and learned from as `agent.voice.usage` does after a command): the `*_from_use` metrics
+(`--no-use` skips them).
 """
 
 from __future__ import annotations
@@ -86,6 +90,9 @@ MAX_OFF_TOPIC_ACTED = 0.05  # the centre: the lowest at which at most this share
 # benchmark or calibration seed) once, clean, at a random speed, and its utterances are then
 # decoded with its adaptation (`RecognizerConfig.mllr`) — `pga voice enrol` for that person.
 ENROLMENT_SEED = 3
+# From use: each voice gives this many commands of its own (seed `USE_SEED`, not a benchmark,
+# calibration or enrolment seed), alternately clean and at `SNR_DB`, before it is measured.
+USE_COMMANDS, USE_SEED = 30, 21
 
 
 class _FlatEncoder:
@@ -221,6 +228,54 @@ def enrol_voices(
         print(f"  enrolled {voice}: {s['recordings']} recordings, fit {s['fit_before']} -> "
               f"{s['fit_after']}, not used: {adaptation.skipped_why}")  # fmt: skip
     return out
+
+
+def learn_voices(
+    objects: list[Any], owners: list[str], folder: str, rng: np.random.Generator
+) -> tuple[dict[str, tuple[str | None, str | None]], dict[str, int]]:
+    """Each of `VOICES` as a person who never enrolled, after `USE_COMMANDS` commands: each
+    heard (a stream, as in `_decode_rows`) with the profile the memory holds for them then,
+    and learned from with `agent.voice.usage.learn_from`, as `pga chat --voice` does after a
+    push-to-talk command. Nothing here knows what was said: the profile learns from what was
+    heard. ({voice: (its MLLR file, the one for denoised speech; None: none made)}, {voice:
+    commands learned from}); the memory is made in `folder`."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from agent.voice import Recognizer, RecognizerConfig, synthesize
+    from agent.voice.usage import learn_from
+    from memory import Memory
+
+    cfg = RecognizerConfig(fallback_lm=False)
+    recs: dict[tuple[str | None, str | None], Any] = {}
+    cases = make_cases(USE_COMMANDS * len(VOICES) * 4, objects, owners, USE_SEED)
+    profiles: dict[str, tuple[str | None, str | None]] = {}
+    learned: dict[str, int] = {}
+    with Memory.open(Path(folder) / "memory") as mem:
+        for i, voice in enumerate(VOICES):
+            user = mem.ensure_user(f"Voice {i + 1}")
+            learned[voice] = 0
+            mine = [c for c in cases if c.voice == voice][:USE_COMMANDS]
+            for j, case in enumerate(mine):
+                plain, noisy = (mem.voice_profile_path(user.id, d) for d in (False, True))
+                key = (None if plain is None else str(plain), None if noisy is None else str(noisy))
+                if key not in recs:
+                    adapted = replace(cfg, mllr=key[0], denoised_mllr=key[1])
+                    recs[key] = Recognizer(objects, owners, adapted)
+                audio = synthesize(case.text, voice, case.speed)
+                std = snr_noise_std(audio) if j % 2 else 0.0
+                for t in stream(audio, recs[key], std, rng):
+                    got = learn_from(mem, user.name, t, rng)
+                    if got is not None:
+                        learned[voice] = got.commands
+            keep = []
+            for d in (False, True):
+                path = mem.voice_profile_path(user.id, d)
+                keep.append(None if path is None else str(path))
+            profiles[voice] = (keep[0], keep[1])
+            print(f"  {voice}: learned from {learned[voice]} of {len(mine)} commands, profile "
+                  f"{'made' if keep[0] else 'not made'}")  # fmt: skip
+    return profiles, learned
 
 
 def enrolment_prompts_for(objects: list[Any], owners: list[str], seed: int) -> list[str]:
@@ -474,6 +529,9 @@ def main(argv: Sequence[str]) -> int:
     parser.add_argument(
         "--no-enrol", action="store_true", help="skip the enrolled rows (each voice adapted)"
     )
+    parser.add_argument(
+        "--no-use", action="store_true", help="skip the rows of profiles grown from use"
+    )
     args = parser.parse_args(argv)
     if args.calibrate:
         return calibrate()
@@ -526,6 +584,25 @@ def main(argv: Sequence[str]) -> int:
             metrics[f"command_accuracy_{cond}_enrolled_unread"] = round(
                 sum(r["right"] for r in rs) / max(1, len(rs)), 4
             )
+    use_rows: list[dict[str, Any]] = []
+    if not args.no_use:
+        # the same utterances again, each voice heard with the profile its use grew
+        with tempfile.TemporaryDirectory(prefix="pga-use-") as tmp:
+            t0 = time.perf_counter()
+            grown, learned = learn_voices(objects, owners, tmp,
+                                          np.random.default_rng(USE_SEED))  # fmt: skip
+            metrics["use_s_per_voice"] = round((time.perf_counter() - t0) / len(VOICES), 2)
+            metrics["use_commands_per_voice"] = USE_COMMANDS
+            metrics["use_commands_learned_from"] = sum(learned.values())
+            metrics["use_profiles_made"] = sum(p[0] is not None for p in grown.values())
+            recs = {
+                v: Recognizer(objects, owners, replace(cfg, mllr=p, denoised_mllr=d))
+                for v, (p, d) in grown.items()
+            }
+            use_rows, use_oog = _decode_rows(
+                cases, recs.__getitem__, np.random.default_rng(args.seed + 1), objects, owners
+            )
+        metrics.update(_metrics(use_rows, use_oog, "_from_use"))
     targets = {
         "command_accuracy_clean": results.Target(">=", 0.95),
         "command_accuracy_noisy": results.Target(">=", 0.85),
@@ -534,6 +611,9 @@ def main(argv: Sequence[str]) -> int:
     if enrolled_rows:
         targets["command_accuracy_clean_enrolled"] = results.Target(">=", 0.95)
         targets["command_accuracy_noisy_enrolled"] = results.Target(">=", 0.85)
+    if use_rows:
+        targets["command_accuracy_clean_from_use"] = results.Target(">=", 0.95)
+        targets["command_accuracy_noisy_from_use"] = results.Target(">=", 0.85)
     misses = [r for r in rows if not r["right"]]
     for k, v in metrics.items():
         print(f"{k:>32}: {v}")
@@ -562,6 +642,10 @@ def main(argv: Sequence[str]) -> int:
         "`agent.voice.adapt.enrolment_prompts`, its own prompt seed, read once clean) and heard "
         "with its voice profile: one transform for speech as it is, one for denoised speech "
         "(estimated on pink-noise copies of the enrolment; the benchmark's noise is white). "
+        f"*_from_use*: the same utterances, each voice never enrolled but heard with the "
+        f"profile grown from {USE_COMMANDS} commands of its own (seed {USE_SEED}, every other "
+        f"one at {SNR_DB:g} dB SNR), learned from as heard, without knowing what was said "
+        "(`agent.voice.usage`: only those trusted without asking). "
         "Synthetic "
         "speech is far easier than real voices: these numbers are an upper bound for a person "
         "at a microphone."
@@ -576,6 +660,7 @@ def main(argv: Sequence[str]) -> int:
             "misses": misses,
             "out_of_grammar": oog,
             "misses_enrolled": [r for r in enrolled_rows if not r["right"]],
+            "misses_from_use": [r for r in use_rows if not r["right"]],
         },
     )
     path = results.write(res, command_line("voice", argv))

@@ -39,6 +39,8 @@ if TYPE_CHECKING:
         ObjectStats,
         TeachSession,
         UserRecord,
+        VoiceLearningRecord,
+        VoiceProfileRecord,
     )
     from memory.schema import MIGRATIONS, Migration
     from memory.store import Memory
@@ -74,6 +76,7 @@ _EXPORTS = {
             "ObjectStats",
             "TeachSession",
             "UserRecord",
+            "VoiceLearningRecord",
             "VoiceProfileRecord",
         ),
         "memory.records",
@@ -103,6 +106,7 @@ __all__ = [
     "TeachStateError",
     "UnknownRecordError",
     "UserRecord",
+    "VoiceLearningRecord",
     "VoiceProfileRecord",
     "default_memory_dir",
 ]

@@ -50,6 +50,25 @@ class VoiceProfileRecord:
 
 
 @dataclass(frozen=True)
+class VoiceLearningRecord:
+    """What a user's voice profile is solved from as it grows from use (``agent.voice.usage``).
+
+    ``statistics`` / ``denoised_statistics``: ``agent.voice.adapt.Statistics`` bytes (None:
+    none yet); ``commands``: commands heard from them that went in; ``solved_at``: the value of
+    ``commands`` when the profile was last solved from them; ``from_enrolment``: the statistics
+    started from an enrolment's."""
+
+    user_id: int
+    enabled: bool = True
+    commands: int = 0
+    solved_at: int = 0
+    from_enrolment: bool = False
+    statistics: bytes | None = field(default=None, repr=False)
+    denoised_statistics: bytes | None = field(default=None, repr=False)
+    updated: float = 0.0
+
+
+@dataclass(frozen=True)
 class ObjectRecord:
     """A personal object: ``name`` is its personal indicator ("my sleeping pills")."""
 

@@ -162,10 +162,28 @@ _V3 = (
     )""",
 )
 
+# v4: a voice profile that grows from use (`agent.voice.usage`): per user, the adaptation
+# statistics of the commands heard from them (and of their enrolment), a few tens of KB each
+# and no audio, how many commands went in, when the profile was last solved from them, and
+# whether they want it at all.
+_V4 = (
+    """CREATE TABLE voice_learning (
+        user           INTEGER PRIMARY KEY REFERENCES users(id) ON DELETE CASCADE,
+        enabled        INTEGER NOT NULL DEFAULT 1 CHECK (enabled IN (0, 1)),
+        commands       INTEGER NOT NULL DEFAULT 0 CHECK (commands >= 0),
+        solved_at      INTEGER NOT NULL DEFAULT 0 CHECK (solved_at >= 0),
+        from_enrolment INTEGER NOT NULL DEFAULT 0 CHECK (from_enrolment IN (0, 1)),
+        statistics     BLOB,
+        denoised_statistics BLOB,
+        updated        REAL NOT NULL
+    )""",
+)
+
 MIGRATIONS: tuple[Migration, ...] = (
     Migration(1, "initial schema: users, objects, images, nodes, models, teach journal", _V1),
     Migration(2, "aligned embedding files (a second encoder's vectors of the same nodes)", _V2),
     Migration(3, "voice profiles (a user's speaker adaptation of the recogniser)", _V3),
+    Migration(4, "voice learning (a voice profile's statistics, growing from use)", _V4),
 )
 
 

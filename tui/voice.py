@@ -56,6 +56,7 @@ class PushToTalk:
     def __init__(self, voice: Any, sounddevice: Any) -> None:
         self._voice = voice
         self._sd = sounddevice
+        self._last: Any = None  # the last transcript `hear` got, for `learn`
 
     @classmethod
     def open(cls) -> PushToTalk:
@@ -125,7 +126,8 @@ class PushToTalk:
                     kwargs["speaker"] = speaker
             elif objects and _accepts(fn, "objects"):
                 kwargs["objects"] = list(objects)
-            return _heard_of(fn(audio, **kwargs))
+            self._last = fn(audio, **kwargs)
+            return _heard_of(self._last)
         with tempfile.TemporaryDirectory(prefix="pga-talk-") as tmp:
             path = Path(tmp) / "talk.wav"
             with wave.open(str(path), "wb") as w:
@@ -134,6 +136,17 @@ class PushToTalk:
                 w.setframerate(SAMPLE_RATE)
                 w.writeframes(audio.astype(np.int16).tobytes())
             return _heard_of(voice.transcribe_wav(str(path)))
+
+    def learn(self, memory: Any, speaker: str | None) -> str | None:
+        """After the command `hear` got was handed on: let the speaker's voice profile learn
+        from it (`agent.voice.learn_from_use`: only a command heard clearly); a line for the
+        person when their profile changed, else None."""
+        fn = getattr(self._voice, "learn_from_use", None)
+        transcript, self._last = self._last, None
+        if fn is None or transcript is None or memory is None or not speaker:
+            return None
+        note = fn(memory, speaker, transcript)
+        return note if isinstance(note, str) else None
 
 
 def speak(text: str) -> None:

@@ -130,6 +130,9 @@ class ChatWorkers(App[int]):
             speaker = getattr(getattr(self.service, "dialogue", None), "speaker", None)
             text, unsure = ptt.hear(audio, objects, memory, speaker)
             self.post_message(Heard(text, unsure, speaker, ptt.enrolled(memory, speaker)))
+            note = ptt.learn(memory, speaker)  # after the command is on its way
+            if note:
+                self.post_message(Notice(note))
         except VoiceUnavailable as exc:
             self.post_message(Notice(str(exc), "error"))
         except Exception as exc:

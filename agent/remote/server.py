@@ -301,6 +301,19 @@ class RemoteServer:
             return
         extra["waited_s"] = round(time.monotonic() - item.received, 3)
         self._reply(item.query, payloads.answer(user, replies, req.id, **extra))
+        if req.wav is not None and self.transcribe is None:
+            self._learn(user, heard)
+
+    def _learn(self, user: str | None, heard: Any) -> None:
+        """After the answer: the user's voice profile learns from what was heard clearly
+        (`agent.voice.learn_from_use`); the user is who logged in, so no one else's."""
+        try:
+            from agent.voice import learn_from_use
+        except ImportError:
+            return
+        note = learn_from_use(getattr(self.agent, "memory", None), user, heard)
+        if note:
+            log.info("%s", note)
 
     def _keep_speaker(self, user: str | None) -> list[Any]:
         """An authenticated user cannot become someone else by saying "this is Alex"."""

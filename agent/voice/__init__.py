@@ -56,6 +56,7 @@ __all__ = [
     "Vocabulary",
     "build_grammar",
     "default_recognizer",
+    "learn_from_use",
     "listen",
     "listen_microphone",
     "microphone_chunks",
@@ -181,6 +182,16 @@ def transcribe_wav(
 ) -> Transcript:
     """One utterance from a WAV file (any rate; converted to 16 kHz mono)."""
     return transcribe(read_wav(path), SAMPLE_RATE, objects, owners, memory, speaker)
+
+
+def learn_from_use(memory: Any, speaker: str | None, transcript: Transcript) -> str | None:
+    """After a command heard from `speaker` was acted on: add it to what their voice profile
+    learns from (`agent.voice.usage`; only commands trusted without asking); a line for the
+    person when their profile was made again, else None. Never raises."""
+    from agent.voice.usage import learn_quietly
+
+    learned = learn_quietly(memory, speaker, transcript)
+    return None if learned is None else learned.message()
 
 
 def _shared_speaker() -> Speaker:

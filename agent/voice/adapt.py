@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import struct
 import tempfile
+import threading
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -75,6 +76,9 @@ class Adaptation:
     info: dict[str, Any] = field(default_factory=dict)
     denoised_mllr: str | None = None  # the transform for denoised speech (`adapt`)
     skipped_why: dict[int, str] = field(default_factory=dict)  # index -> why not used
+    # what the transforms were solved from: a profile from use adds to them
+    statistics: Statistics | None = None
+    denoised_statistics: Statistics | None = None
 
     def summary(self) -> dict[str, Any]:
         return {
@@ -369,29 +373,106 @@ def _accumulate(
     return used
 
 
-def _solve(stats: list[list[np.ndarray]], prior: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Per stream (A, b) with new means A mu + b."""
+def _row_statistics(stats: list[list[np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Occupancies and first-order sums per Gaussian -> (G, k) per stream and row of the
+    transform (Leggetter & Woodland 1995, diagonal covariances): [streams, 13, 14, 14] and
+    [streams, 13, 14]."""
     m = _model()
-    out = []
+    g = np.zeros((_STREAMS, _NCEP, _NCEP + 1, _NCEP + 1))
+    k = np.zeros((_STREAMS, _NCEP, _NCEP + 1))
     for f in range(_STREAMS):
         occ = stats[f][0].reshape(-1)
         first = stats[f][1].reshape(-1, _NCEP)
         mu = m.means[f].reshape(-1, _NCEP)
         var = m.variances[f].reshape(-1, _NCEP)
         xi = np.hstack([mu, np.ones((len(mu), 1))])
+        for i in range(_NCEP):
+            g[f, i] = (xi * (occ / var[:, i])[:, None]).T @ xi
+            k[f, i] = ((first[:, i] / var[:, i])[:, None] * xi).sum(0)
+    return g, k
+
+
+def _solve(g: np.ndarray, k: np.ndarray, prior: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per stream (A, b) with new means A mu + b, from `_row_statistics`."""
+    out = []
+    for f in range(_STREAMS):
         a, b = np.eye(_NCEP), np.zeros(_NCEP)
         for i in range(_NCEP):
-            g = (xi * (occ / var[:, i])[:, None]).T @ xi
-            k = ((first[:, i] / var[:, i])[:, None] * xi).sum(0)
             identity = np.zeros(_NCEP + 1)
             identity[i] = 1.0
-            lam = prior * np.trace(g) / (_NCEP + 1)
+            lam = prior * np.trace(g[f, i]) / (_NCEP + 1)
             w = np.linalg.solve(
-                g + (lam + 1e-9 * np.trace(g)) * np.eye(_NCEP + 1), k + lam * identity
+                g[f, i] + (lam + 1e-9 * np.trace(g[f, i])) * np.eye(_NCEP + 1),
+                k[f, i] + lam * identity,
             )
             a[i], b[i] = w[:_NCEP], w[_NCEP]
         out.append((a, b))
     return out
+
+
+_STATS_VERSION = 1
+
+
+@dataclass(frozen=True, eq=False)
+class Statistics:
+    """What an adaptation is solved from, summed over utterances: per feature stream and row
+    of the transform, G and k of Leggetter & Woodland (1995). About 64 KB, whatever the number
+    of utterances, and no audio: a voice profile can grow from use (`agent.voice.usage`)
+    without keeping recordings. Statistics of different utterances add up."""
+
+    g: np.ndarray  # [streams, 13, 14, 14]
+    k: np.ndarray  # [streams, 13, 14]
+    frames: int = 0  # aligned 10 ms frames
+    utterances: int = 0
+
+    @classmethod
+    def empty(cls) -> Statistics:
+        return cls(np.zeros((_STREAMS, _NCEP, _NCEP + 1, _NCEP + 1)),
+                   np.zeros((_STREAMS, _NCEP, _NCEP + 1)))  # fmt: skip
+
+    def __add__(self, other: Statistics) -> Statistics:
+        return Statistics(self.g + other.g, self.k + other.k, self.frames + other.frames,
+                          self.utterances + other.utterances)  # fmt: skip
+
+    def solve(self, prior: float = PRIOR) -> str:
+        """The MLLR file these statistics give; AdaptationError with too few frames."""
+        if self.frames < MIN_FRAMES:
+            raise AdaptationError(
+                f"{self.frames / 100:.1f} s of speech; at least {MIN_FRAMES / 100:.0f} s needed"
+            )
+        return mllr_text(_solve(self.g, self.k, prior))
+
+    def to_bytes(self) -> bytes:
+        import io
+
+        buf = io.BytesIO()
+        np.savez(buf, version=_STATS_VERSION, g=self.g, k=self.k,
+                 counts=np.array([self.frames, self.utterances]))  # fmt: skip
+        return buf.getvalue()
+
+    @classmethod
+    def from_bytes(cls, data: bytes) -> Statistics:
+        """ValueError, saying what is wrong, unless `data` is `to_bytes` of statistics."""
+        import io
+        import zipfile
+
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                version, g, k, counts = (z[n] for n in ("version", "g", "k", "counts"))
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"not adaptation statistics ({exc})") from None
+        if int(version) != _STATS_VERSION:
+            raise ValueError(f"adaptation statistics of version {int(version)}, not "
+                             f"{_STATS_VERSION}")  # fmt: skip
+        if (
+            g.shape != (_STREAMS, _NCEP, _NCEP + 1, _NCEP + 1)
+            or k.shape != (_STREAMS, _NCEP, _NCEP + 1)
+            or counts.shape != (2,)
+        ):
+            raise ValueError("adaptation statistics of the wrong shape for this model")
+        if not (np.isfinite(g).all() and np.isfinite(k).all()) or (counts < 0).any():
+            raise ValueError("adaptation statistics that hold impossible numbers")
+        return cls(g.astype(np.float64), k.astype(np.float64), int(counts[0]), int(counts[1]))
 
 
 def mllr_text(transform: Sequence[tuple[np.ndarray, np.ndarray]]) -> str:
@@ -433,6 +514,7 @@ class _Estimate:
     frames: int
     fit_before: float
     fit_after: float
+    statistics: Statistics
 
 
 def word_mismatch(heard: str, said: str) -> float:
@@ -495,7 +577,8 @@ def _estimate(
             f"{MIN_FRAMES / 100:.0f} s are needed — read more of the prompts, or longer ones",
             skipped,
         )
-    text = mllr_text(_solve(stats, prior))
+    statistics = Statistics(*_row_statistics(stats), frames, len(kept))
+    text = statistics.solve(prior)
     with tempfile.NamedTemporaryFile("w", suffix=".mllr") as fh:
         fh.write(text)
         fh.flush()
@@ -510,7 +593,32 @@ def _estimate(
     both = list(fits_after) or list(fits)
     before = float(np.mean([fits[i] for i in both]))
     after_fit = float(np.mean([fits_after[i] for i in both])) if fits_after else before
-    return _Estimate(text, kept, skipped, frames, before, after_fit)
+    return _Estimate(text, kept, skipped, frames, before, after_fit, statistics)
+
+
+_shared: dict[str, Any] = {}
+_shared_lock = threading.Lock()
+
+
+def utterance_statistics(speech: np.ndarray, words: str) -> Statistics | None:
+    """The adaptation statistics of one utterance (int16 speech at 16 kHz, as the recogniser
+    decoded it) aligned to `words`; None when it cannot be aligned to them. Thread-safe: one
+    aligner, made on first use, serves all callers."""
+    words = " ".join(str(words).lower().split())
+    pcm = np.asarray(speech, dtype=np.int16).reshape(-1)
+    if not words or len(pcm) < _FRAME:
+        return None
+    m = _model()
+    stats = [[np.zeros(m.means[f].shape[:2]), np.zeros(m.means[f].shape)] for f in range(_STREAMS)]
+    with _shared_lock:
+        if "aligner" not in _shared:
+            _shared["aligner"] = _aligner()
+        try:
+            states, _fit = _align_states(_shared["aligner"], pcm, words)
+        except (RuntimeError, KeyError):
+            return None
+    frames = _accumulate(stats, features(cepstra(pcm)), states)
+    return Statistics(*_row_statistics(stats), frames, 1) if frames else None
 
 
 def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -587,7 +695,8 @@ def adapt(
         clean.mllr, len(clean.kept), tuple(str(recordings[i][0]) for i in clean.skipped),
         clean.frames, clean.fit_before, clean.fit_after, info,
         denoised_mllr=None if noisy is None else noisy.mllr,
-        skipped_why=dict(clean.skipped),
+        skipped_why=dict(clean.skipped), statistics=clean.statistics,
+        denoised_statistics=None if noisy is None else noisy.statistics,
     )  # fmt: skip
 
 

@@ -22,7 +22,7 @@ import math
 import threading
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -57,6 +57,9 @@ class Transcript:
     # (None: not rechecked)
     rechecked: bool | None = None
     confirm_below: float = RecognizerConfig.confirm_below
+    # the speech as it was decoded (int16 at 16 kHz, denoised when `denoised`): what a voice
+    # profile learns from (`agent.voice.usage`); None when there was none
+    speech: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
@@ -346,7 +349,8 @@ class Recognizer:
             kept = None if features is None else tuple(float(f) for f in features)
             return Transcript(text, confidence, True, cfg.min_confidence, score=score,
                               denoised=denoised, features=kept,
-                              confirm_below=cfg.confirm_below)  # fmt: skip
+                              confirm_below=cfg.confirm_below,
+                              speech=np.concatenate(chunks))  # fmt: skip
         guess = self._general_lm(chunks) if cfg.fallback_lm else text
         return Transcript(guess, 0.0, False, cfg.min_confidence)
 

@@ -102,7 +102,7 @@ def test_a_table_rebuild_migration_runs_with_foreign_keys_off(v1: Path) -> None:
 
 
 def test_migrations_must_be_numbered_in_order() -> None:
-    assert check_migrations(MIGRATIONS) == len(MIGRATIONS) == 3
+    assert check_migrations(MIGRATIONS) == len(MIGRATIONS) == 4
     with pytest.raises(ValueError, match="numbered"):
         check_migrations((*MIGRATIONS, Migration(NEXT + 1, "gap", ("SELECT 1",))))
     with pytest.raises(ValueError, match="does nothing"):
@@ -154,3 +154,25 @@ def test_v3_gives_the_fixture_voice_profiles(v1: Path, tmp_path: Path) -> None:
         path = copy.voice_profile_path(anna.id)
         assert path is not None and path.read_bytes() == b"1\n3\n"
         assert copy.check() == []
+
+
+def test_v4_keeps_what_a_voice_profile_learns_through_backup(v1: Path, tmp_path: Path) -> None:
+    """The v1 fixture, migrated, stores voice learning in the database; a backup carries it
+    and deleting the user deletes it."""
+    import dataclasses
+
+    with Memory.open(v1) as mem:
+        assert mem.voice_learnings() == []
+        anna = mem.list_users()[0]
+        mem.update_voice_learning(
+            anna.id, lambda r: dataclasses.replace(r, commands=3, statistics=b"\x01" * 64)
+        )
+        mem.backup(tmp_path / "copy")
+    with Memory.open(tmp_path / "copy") as copy:
+        (record,) = copy.voice_learnings()
+        assert (record.user_id, record.commands, record.statistics) == (anna.id, 3, b"\x01" * 64)
+        assert record.enabled and not record.from_enrolment
+        assert copy.check() == []
+        with pytest.raises(ValueError, match="bytes"):
+            copy.update_voice_learning(anna.id, lambda r: dataclasses.replace(r, statistics=b""))
+        assert copy.voice_learning(anna.id) == record, "a refused change changes nothing"

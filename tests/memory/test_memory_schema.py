@@ -18,7 +18,7 @@ from memory.schema import APPLICATION_ID, MIGRATIONS
 
 TABLES = {
     "meta", "users", "objects", "teach_sessions", "images", "embeddings", "nodes", "models",
-    "voice_profiles",
+    "voice_profiles", "voice_learning",
 }  # fmt: skip
 
 
@@ -29,9 +29,9 @@ def test_a_new_memory_has_the_schema_and_the_pragmas(mem: Memory) -> None:
     assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
     assert conn.execute("PRAGMA foreign_keys").fetchone()[0] == 1
     assert conn.execute("PRAGMA synchronous").fetchone()[0] == {"NORMAL": 1, "FULL": 2}[SYNCHRONOUS]
-    assert conn.execute("PRAGMA user_version").fetchone()[0] == len(MIGRATIONS) == 3
+    assert conn.execute("PRAGMA user_version").fetchone()[0] == len(MIGRATIONS) == 4
     assert conn.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
-    assert mem.schema_version == 3
+    assert mem.schema_version == 4
     assert mem.check() == []
     indexes = {r[0] for r in conn.execute("SELECT name FROM sqlite_schema WHERE type = 'index'")}
     assert {"nodes_image", "nodes_label", "images_scene", "models_latest"} <= indexes

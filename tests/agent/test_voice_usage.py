@@ -1,0 +1,286 @@
+"""A voice profile from use (`agent.voice.usage`, `pga voice learning`): commands heard clearly
+add statistics (no audio) to the speaker's in the memory, a profile is made from them after
+`FIRST_SOLVE` commands and fits that voice better, an enrolment is added to rather than
+replaced, and what should not be learned from (unsure, untrusted, unknown speakers, switched
+off, damaged statistics) is not."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from agent.cli import main
+from agent.intents import KnownObject
+from agent.voice import adapt, usage
+from agent.voice.audio import pad
+from memory import Memory
+
+needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="no espeak-ng")
+FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "memory_v1"
+KNOWN = [
+    KnownObject(1, "Anna", "sleeping pills", ("pills I take at night",)),
+    KnownObject(2, "Anna", "wallet"),
+    KnownObject(3, "Bob", "phone", ("mobile",)),
+]
+OWNERS = ["Anna", "Bob"]
+
+
+def spoken(text: str, voice: str = "en+m3", speed: int = 150, seed: int = 0) -> np.ndarray:
+    from agent.voice import synthesize
+
+    rng = np.random.default_rng(seed)
+    x = pad(synthesize(text, voice, speed), 0.3, 0.5).astype(np.float64)
+    return np.clip(x + rng.normal(0.0, 2.0, x.size), -32768, 32767).astype(np.int16)
+
+
+@pytest.fixture
+def mem_dir(tmp_path: Path) -> Path:
+    dest = tmp_path / "memory"
+    shutil.copytree(FIXTURE, dest)
+    return dest
+
+
+def heard(text: str, speech: np.ndarray, *, ok: bool = True, unsure: bool = False,
+          denoised: bool = False) -> SimpleNamespace:  # fmt: skip
+    """A transcript as the recogniser gives it (`agent.voice.Transcript`'s fields used)."""
+    return SimpleNamespace(text=text, ok=ok, unsure=unsure, denoised=denoised, speech=speech)
+
+
+@pytest.fixture(scope="module")
+def commands() -> list[tuple[str, np.ndarray]]:
+    """Sentences as the recogniser would have cut them out: en+m3 speaking."""
+    from agent.voice.recognizer import speech_span
+
+    n = max(usage.FIRST_SOLVE, 8 + usage.RESOLVE_EVERY) + 4
+    texts = adapt.enrolment_prompts(KNOWN, OWNERS, "Anna", n=n, seed=5)
+    return [(t, speech_span(spoken(t, speed=140 + 3 * i, seed=i))) for i, t in enumerate(texts)]
+
+
+# -- the statistics ----------------------------------------------------------------------------
+def test_statistics_survive_bytes_and_refuse_garbage() -> None:
+    rng = np.random.default_rng(0)
+    empty = adapt.Statistics.empty()
+    s = adapt.Statistics(rng.normal(size=empty.g.shape), rng.normal(size=empty.k.shape), 700, 3)
+    back = adapt.Statistics.from_bytes(s.to_bytes())
+    assert np.array_equal(back.g, s.g) and np.array_equal(back.k, s.k)
+    assert (back.frames, back.utterances) == (700, 3)
+    total = back + s
+    assert (total.frames, total.utterances) == (1400, 6)
+    assert np.allclose(total.g, 2 * s.g)
+    assert len(s.to_bytes()) < 100_000, "a few tens of KB, whatever the number of commands"
+    bad_shape = adapt.Statistics(np.zeros((3, 13, 14, 13)), empty.k, 1, 1).to_bytes()
+    inf = adapt.Statistics(empty.g + np.inf, empty.k, 1, 1).to_bytes()
+    for data in (b"", b"garbage", s.to_bytes()[:1000], bad_shape, inf):
+        with pytest.raises(ValueError, match="adaptation statistics"):
+            adapt.Statistics.from_bytes(data)
+    with pytest.raises(adapt.AdaptationError):
+        adapt.Statistics.empty().solve()  # no frames: nothing to solve from
+
+
+@needs_espeak
+def test_statistics_of_commands_add_up_to_the_enrolment_s(commands) -> None:
+    """The transform solved from per-utterance statistics summed is the one an enrolment
+    solves from the same recordings at once."""
+    some = commands[:6]
+    stats = [adapt.utterance_statistics(pcm, t) for t, pcm in some]
+    assert all(s is not None for s in stats)
+    total = stats[0]
+    for s in stats[1:]:
+        total = total + s  # type: ignore[operator]
+    assert total is not None and total.utterances == 6
+    at_once = adapt._estimate(some, adapt.PRIOR)
+    assert total.frames == at_once.statistics.frames
+    assert np.allclose(total.g, at_once.statistics.g) and np.allclose(total.k, at_once.statistics.k)
+    assert total.solve() == at_once.mllr
+    assert adapt.utterance_statistics(some[0][1], "") is None
+    assert adapt.utterance_statistics(np.zeros(100, np.int16), "get my wallet") is None
+
+
+def fit(dec, pcm: np.ndarray, text: str) -> float | None:
+    """The mean acoustic score per frame of `text` aligned to `pcm` (None: no alignment)."""
+    try:
+        return adapt._align_states(dec, pcm, text)[1]
+    except RuntimeError:
+        return None
+
+
+# -- learning from use -------------------------------------------------------------------------
+@needs_espeak
+def test_commands_make_a_profile_that_fits_the_voice_better(mem_dir: Path, commands) -> None:
+    learn, held_out = commands[: usage.FIRST_SOLVE], commands[usage.FIRST_SOLVE :]
+    with Memory.open(mem_dir) as mem:
+        anna = mem.get_user("Anna")
+        for i, (text, pcm) in enumerate(learn[:-1]):
+            got = usage.learn_from(mem, "Anna", heard(text, pcm), np.random.default_rng(i))
+            assert got is not None and got.commands == i + 1 and not got.updated
+            assert got.message() is None
+        assert mem.voice_profile(anna.id) is None, f"no profile before {usage.FIRST_SOLVE}"
+        text, pcm = learn[-1]
+        got = usage.learn_from(mem, "anna", heard(text, pcm))  # names as people type them
+        assert got is not None and got.updated and got.commands == usage.FIRST_SOLVE
+        assert "Anna's voice" in str(got.message())
+        profile = mem.voice_profile(anna.id)
+        assert profile is not None and profile.info["source"] == "use"
+        assert profile.info["commands"] == usage.FIRST_SOLVE
+        record = mem.voice_learning(anna.id)
+        assert record is not None and record.solved_at == usage.FIRST_SOLVE
+        paths = [mem.voice_profile_path(anna.id, d) for d in (False, True)]
+        assert all(p is not None for p in paths)
+        for p in paths:
+            adapt.check_mllr(p.read_text())  # type: ignore[union-attr]
+        assert mem.check() == []
+        # sentences it never learned from are more likely with the profile than without
+        before, after = adapt._aligner(), adapt._aligner(str(paths[0]))
+        fits = [(fit(before, pcm, t), fit(after, pcm, t)) for t, pcm in held_out]
+        fits = [(b, a) for b, a in fits if b is not None and a is not None]
+        assert len(fits) >= 2, "the held-out sentences align"
+        assert np.mean([a for _b, a in fits]) > np.mean([b for b, _a in fits])
+        # the next solve comes RESOLVE_EVERY commands later, not at each one
+        text, pcm = held_out[0]
+        got = usage.learn_from(mem, "Anna", heard(text, pcm))
+        assert got is not None and not got.updated
+        assert mem.voice_profile(anna.id) == profile
+
+
+@needs_espeak
+def test_what_is_not_clear_or_not_wanted_is_not_learned(mem_dir: Path, commands) -> None:
+    text, pcm = commands[0]
+    with Memory.open(mem_dir) as mem:
+        anna = mem.get_user("Anna")
+        for t in (heard(text, pcm, unsure=True), heard(text, pcm, ok=False),
+                  SimpleNamespace(text=text, ok=True, unsure=False, denoised=False)):  # fmt: skip
+            assert usage.learn_from(mem, "Anna", t) is None
+        assert usage.learn_from(mem, "Nobody", heard(text, pcm)) is None
+        assert usage.learn_from(mem, None, heard(text, pcm)) is None
+        assert usage.learn_from(None, "Anna", heard(text, pcm)) is None
+        assert usage.learn_from(mem, "Anna", heard("fetch my passport", pcm[:300])) is None
+        assert mem.voice_learning(anna.id) is None, "nothing stored for any of them"
+        assert usage.set_learning(mem, anna.id, False)
+        assert not usage.set_learning(mem, anna.id, False)
+        assert usage.learn_from(mem, "Anna", heard(text, pcm)) is None
+        record = mem.voice_learning(anna.id)
+        assert record is not None and not record.enabled and record.commands == 0
+        assert usage.set_learning(mem, anna.id, True)
+        got = usage.learn_from(mem, "Anna", heard(text, pcm, denoised=True))
+        assert got is not None and got.commands == 1
+        record = mem.voice_learning(anna.id)
+        assert record is not None and record.statistics is None, "denoised: the noisy side only"
+        assert record.denoised_statistics is not None
+        # forgetting deletes what was learned and keeps the switch
+        usage.set_learning(mem, anna.id, False)
+        assert mem.delete_voice_profile(anna.id)
+        record = mem.voice_learning(anna.id)
+        assert record is not None and not record.enabled
+        assert (record.commands, record.denoised_statistics) == (0, None)
+        assert not mem.delete_voice_profile(anna.id)
+
+
+@needs_espeak
+def test_damaged_statistics_start_again_and_a_failure_loses_no_command(
+    mem_dir: Path, commands, caplog, monkeypatch
+) -> None:
+    text, pcm = commands[0]
+    with Memory.open(mem_dir) as mem:
+        anna = mem.get_user("Anna")
+        mem.update_voice_learning(
+            anna.id, lambda r: dataclasses.replace(r, commands=3, statistics=b"damaged")
+        )
+        got = usage.learn_from(mem, "Anna", heard(text, pcm))
+        assert got is not None and got.commands == 4
+        assert "unusable" in caplog.text
+        record = mem.voice_learning(anna.id)
+        assert record is not None and record.statistics is not None
+        assert adapt.Statistics.from_bytes(record.statistics).utterances == 1
+
+        def broken(*_a, **_k):
+            raise RuntimeError("the aligner broke")
+
+        monkeypatch.setattr(adapt, "utterance_statistics", broken)
+        assert usage.learn_quietly(mem, "Anna", heard(text, pcm)) is None
+        assert "could not learn" in caplog.text
+        assert mem.voice_learning(anna.id).commands == 4  # type: ignore[union-attr]
+    with Memory.open(mem_dir) as mem, pytest.raises(ValueError, match="whole number"):
+        mem.update_voice_learning(
+            mem.get_user("Anna").id, lambda r: dataclasses.replace(r, commands=-1)
+        )
+
+
+@needs_espeak
+def test_an_enrolment_is_added_to_not_replaced(mem_dir: Path, commands) -> None:
+    enrolment, later = commands[:8], commands[8:]
+    made = adapt.adapt(enrolment)
+    assert made.statistics is not None and made.denoised_statistics is not None
+    with Memory.open(mem_dir) as mem:
+        anna = mem.get_user("Anna")
+        with mem.transaction():
+            mem.set_voice_profile(anna.id, made.mllr.encode(), made.summary(),
+                                  str(made.denoised_mllr).encode())  # fmt: skip
+            usage.start_from_enrolment(mem, anna.id, made)
+        record = mem.voice_learning(anna.id)
+        assert record is not None and record.from_enrolment and record.commands == 0
+        updated = []
+        for t, p in later:  # one that cannot be aligned counts for nothing
+            got = usage.learn_from(mem, "Anna", heard(t, p))
+            if got is not None:
+                updated.append(got.updated)
+            if len(updated) == usage.RESOLVE_EVERY:
+                break
+        assert updated == [False] * (usage.RESOLVE_EVERY - 1) + [True], "solved after 10, not 20"
+        profile = mem.voice_profile(anna.id)
+        assert profile is not None and profile.info["source"] == "enrolment and use"
+        stats = adapt.Statistics.from_bytes(mem.voice_learning(anna.id).statistics)  # type: ignore[arg-type, union-attr]
+        assert stats.utterances == made.recordings + usage.RESOLVE_EVERY
+
+
+# -- where commands are heard, and the command line --------------------------------------------
+def test_push_to_talk_and_remote_audio_learn_after_the_command(monkeypatch) -> None:
+    from agent.remote import server as remote
+    from tui.voice import PushToTalk
+
+    learned: list = []
+    transcript = SimpleNamespace(text="get my wallet", ok=True, unsure=False)
+
+    def learn_from_use(memory, speaker, t):
+        learned.append((memory, speaker, t))
+        return "(I now know Kim's voice a little better)"
+
+    voice = SimpleNamespace(transcribe=lambda audio, sample_rate, memory=None, speaker=None:
+                            transcript, learn_from_use=learn_from_use)  # fmt: skip
+    ptt = PushToTalk(voice, None)
+    assert ptt.learn("MEM", "Kim") is None, "nothing heard yet"
+    ptt.hear(np.zeros(10, np.int16), [], "MEM", "Kim")
+    assert ptt.learn("MEM", "Kim") == "(I now know Kim's voice a little better)"
+    assert learned == [("MEM", "Kim", transcript)]
+    assert ptt.learn("MEM", "Kim") is None, "each command once"
+
+    import agent.voice
+
+    monkeypatch.setattr(agent.voice, "learn_from_use", learn_from_use)
+    server = remote.RemoteServer(SimpleNamespace(memory="MEM"), remote.ServeConfig())
+    server._learn("Kim", transcript)
+    assert learned[-1] == ("MEM", "Kim", transcript)
+
+
+def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, capsys) -> None:
+    base = ["voice", "learning", "--memory", str(mem_dir)]
+    assert main([*base, "--user", "Anna", "off"]) == 0
+    assert "No longer learning Anna's voice" in capsys.readouterr().out
+    assert main([*base, "--user", "Anna", "off"]) == 0
+    assert "Already not learning" in capsys.readouterr().out
+    assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
+    assert "Anna: no profile yet; not learning from use" in capsys.readouterr().out
+    assert main([*base, "--user", "Anna", "on"]) == 0
+    assert "Learning Anna's voice" in capsys.readouterr().out
+    assert main([*base, "--user", "Nobody", "on"]) == 2
+    assert "Nobody is not in this memory" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as refused:
+        main([*base, "--user", "Anna", "maybe"])
+    assert refused.value.code == 2
+    with Memory.open(mem_dir) as mem:
+        record = mem.voice_learning(mem.get_user("Anna").id)
+        assert record is not None and record.enabled
