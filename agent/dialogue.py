@@ -77,6 +77,9 @@ class DialogueManager:
         self.last_grounded: str | None = None  # name of the object last grounded
         self.notices: list[str] = []  # said before the next reply (e.g. after a crash)
         self._stored: tuple | None = None  # (frame, its node ids): the last frame kept
+        # the words of the last "Did you say …?" the person said yes to: heard right, so a
+        # voice profile may learn from that recording (`take_heard_confirmed`)
+        self._heard_confirmed: str | None = None
 
     # -- the turn ----------------------------------------------------------------------------
     def handle(self, text: str, speaker: str | None = None, unsure: bool = False) -> list[Reply]:
@@ -132,11 +135,18 @@ class DialogueManager:
 
     def _confirm_heard(self, intent) -> list[str]:
         def yes() -> list[str]:
+            self._heard_confirmed = str(intent.text)
             return self._dispatch(intent)
 
         self.pending = Pending(on_yes=yes, on_no=lambda: ["OK — please say it again."])
         self.state = State.CONFIRMING
         return [f"Did you say “{intent.text}”?"]
+
+    def take_heard_confirmed(self) -> str | None:
+        """The words the person last confirmed with "yes" to "Did you say …?" (once; None
+        when nothing was confirmed since the last call)."""
+        words, self._heard_confirmed = self._heard_confirmed, None
+        return words
 
     def _wait_for_background(self) -> bool:
         """When the lock is held by background learning (not by another person's request),

@@ -232,16 +232,19 @@ def enrol_voices(
 
 def learn_voices(
     objects: list[Any], owners: list[str], folder: str, rng: np.random.Generator
-) -> tuple[dict[str, tuple[str | None, str | None]], dict[str, int]]:
+) -> tuple[dict[str, tuple[str | None, str | None]], dict[str, int], dict[str, int]]:
     """Each of `VOICES` as a person who never enrolled, after `USE_COMMANDS` commands: each
     heard (a stream, as in `_decode_rows`) with the profile the memory holds for them then,
     and learned from with `agent.voice.usage.learn_from`, as `pga chat --voice` does after a
-    push-to-talk command. Nothing here knows what was said: the profile learns from what was
-    heard. ({voice: (its MLLR file, the one for denoised speech; None: none made)}, {voice:
-    commands learned from}); the memory is made in `folder`."""
+    push-to-talk command. The profile learns from what was heard, not from what was said; what
+    was said is used only as the person would use it, to answer "Did you say …?" about an
+    action heard unsurely (yes when it is right: then it is learned from, as the chat does).
+    ({voice: (its MLLR file, the one for denoised speech; None: none made)}, {voice: commands
+    learned from}, {voice: of those, confirmed with yes}); the memory is made in `folder`."""
     from dataclasses import replace
     from pathlib import Path
 
+    from agent.dialogue import CONFIRM_HEARD
     from agent.voice import Recognizer, RecognizerConfig, synthesize
     from agent.voice.usage import learn_from
     from memory import Memory
@@ -251,10 +254,11 @@ def learn_voices(
     cases = make_cases(USE_COMMANDS * len(VOICES) * 4, objects, owners, USE_SEED)
     profiles: dict[str, tuple[str | None, str | None]] = {}
     learned: dict[str, int] = {}
+    confirmed: dict[str, int] = {}
     with Memory.open(Path(folder) / "memory") as mem:
         for i, voice in enumerate(VOICES):
             user = mem.ensure_user(f"Voice {i + 1}")
-            learned[voice] = 0
+            learned[voice] = confirmed[voice] = 0
             mine = [c for c in cases if c.voice == voice][:USE_COMMANDS]
             for j, case in enumerate(mine):
                 plain, noisy = (mem.voice_profile_path(user.id, d) for d in (False, True))
@@ -266,6 +270,15 @@ def learn_voices(
                 std = snr_noise_std(audio) if j % 2 else 0.0
                 for t in stream(audio, recs[key], std, rng):
                     got = learn_from(mem, user.name, t, rng)
+                    if got is None and t.ok and t.unsure:
+                        # an action heard unsurely is asked about ("Did you say …?"); the
+                        # person says yes when it is what they said, and a yes teaches
+                        heard = intent_key(t.text, objects, owners)
+                        if heard[0] in CONFIRM_HEARD and heard == intent_key(
+                            case.text, objects, owners
+                        ):
+                            got = learn_from(mem, user.name, t, rng, confirmed=True)
+                            confirmed[voice] += got is not None
                     if got is not None:
                         learned[voice] = got.commands
             keep = []
@@ -273,9 +286,10 @@ def learn_voices(
                 path = mem.voice_profile_path(user.id, d)
                 keep.append(None if path is None else str(path))
             profiles[voice] = (keep[0], keep[1])
-            print(f"  {voice}: learned from {learned[voice]} of {len(mine)} commands, profile "
+            print(f"  {voice}: learned from {learned[voice]} of {len(mine)} commands "
+                  f"({confirmed[voice]} confirmed with yes), profile "
                   f"{'made' if keep[0] else 'not made'}")  # fmt: skip
-    return profiles, learned
+    return profiles, learned, confirmed
 
 
 def enrolment_prompts_for(objects: list[Any], owners: list[str], seed: int) -> list[str]:
@@ -589,11 +603,12 @@ def main(argv: Sequence[str]) -> int:
         # the same utterances again, each voice heard with the profile its use grew
         with tempfile.TemporaryDirectory(prefix="pga-use-") as tmp:
             t0 = time.perf_counter()
-            grown, learned = learn_voices(objects, owners, tmp,
-                                          np.random.default_rng(USE_SEED))  # fmt: skip
+            grown, learned, confirmed = learn_voices(objects, owners, tmp,
+                                                     np.random.default_rng(USE_SEED))  # fmt: skip
             metrics["use_s_per_voice"] = round((time.perf_counter() - t0) / len(VOICES), 2)
             metrics["use_commands_per_voice"] = USE_COMMANDS
             metrics["use_commands_learned_from"] = sum(learned.values())
+            metrics["use_commands_confirmed_with_yes"] = sum(confirmed.values())
             metrics["use_profiles_made"] = sum(p[0] is not None for p in grown.values())
             recs = {
                 v: Recognizer(objects, owners, replace(cfg, mllr=p, denoised_mllr=d))
@@ -644,8 +659,9 @@ def main(argv: Sequence[str]) -> int:
         "(estimated on pink-noise copies of the enrolment; the benchmark's noise is white). "
         f"*_from_use*: the same utterances, each voice never enrolled but heard with the "
         f"profile grown from {USE_COMMANDS} commands of its own (seed {USE_SEED}, every other "
-        f"one at {SNR_DB:g} dB SNR), learned from as heard, without knowing what was said "
-        "(`agent.voice.usage`: only those trusted without asking). "
+        f"one at {SNR_DB:g} dB SNR), learned from as heard "
+        "(`agent.voice.usage`: those trusted without asking, and actions asked about that the "
+        "simulated person confirmed, saying yes only when right). "
         "Synthetic "
         "speech is far easier than real voices: these numbers are an upper bound for a person "
         "at a microphone."

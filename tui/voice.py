@@ -137,15 +137,30 @@ class PushToTalk:
                 w.writeframes(audio.astype(np.int16).tobytes())
             return _heard_of(voice.transcribe_wav(str(path)))
 
-    def learn(self, memory: Any, speaker: str | None) -> str | None:
-        """After the command `hear` got was handed on: let the speaker's voice profile learn
-        from it (`agent.voice.learn_from_use`: only a command heard clearly); a line for the
-        person when their profile changed, else None."""
+    def unconfirmed(self) -> Any:
+        """The transcript `hear` got when it was heard only just clearly (`unsure`): an action
+        in it is asked about first ("Did you say …?"), and a "yes" makes it one to `learn`
+        from with `confirmed`. None otherwise."""
+        t = self._last
+        return t if getattr(t, "ok", False) and getattr(t, "unsure", False) is True else None
+
+    def learn(
+        self, memory: Any, speaker: str | None, transcript: Any = None, confirmed: bool = False
+    ) -> str | None:
+        """After the command `hear` got (or `transcript`) was handed on: let the speaker's
+        voice profile learn from it (`agent.voice.learn_from_use`: a command heard clearly, or
+        one the person `confirmed`); a line for the person when their profile changed, else
+        None."""
         fn = getattr(self._voice, "learn_from_use", None)
-        transcript, self._last = self._last, None
+        if transcript is None:
+            transcript, self._last = self._last, None
         if fn is None or transcript is None or memory is None or not speaker:
             return None
-        note = fn(memory, speaker, transcript)
+        note = (
+            fn(memory, speaker, transcript, confirmed)
+            if confirmed
+            else fn(memory, speaker, transcript)
+        )
         return note if isinstance(note, str) else None
 
 

@@ -38,6 +38,8 @@ class ChatWorkers(App[int]):
     choices: list[Choice] | None
     household: str
     _talk_stop: threading.Event | None
+    # (push-to-talk, memory, speaker, transcript) of a command heard unsurely, until the next turn
+    _awaiting_yes: tuple[Any, Any, Any, Any] | None = None
 
     @work(thread=True, group="service", exit_on_error=False)
     def _start_service(self) -> None:
@@ -66,6 +68,23 @@ class ChatWorkers(App[int]):
             self.post_message(TurnFailed(describe_error(exc)))
             return
         self.post_message(TurnDone(list(replies)))
+        if not unsure:  # the turn after one heard unsurely: was it a yes to "Did you say …?"
+            self._learn_if_confirmed()
+
+    def _learn_if_confirmed(self) -> None:
+        """A push-to-talk command asked about and confirmed with "yes" was heard right: its
+        speaker's voice profile learns from it (in this turn's worker, after the reply)."""
+        awaiting, self._awaiting_yes = self._awaiting_yes, None
+        take = getattr(getattr(self.service, "dialogue", None), "take_heard_confirmed", None)
+        words = take() if callable(take) else None
+        if awaiting is None or not isinstance(words, str):
+            return
+        ptt, memory, speaker, transcript = awaiting
+        if words.lower().split() != str(transcript.text).lower().split():
+            return  # another question was confirmed (typed, or a later one)
+        note = ptt.learn(memory, speaker, transcript, confirmed=True)  # never raises
+        if note:
+            self.post_message(Notice(note))
 
     @work(thread=True, group="stop", exit_on_error=False)
     def _stop_service(self) -> None:
@@ -129,6 +148,8 @@ class ChatWorkers(App[int]):
             memory = getattr(agent, "memory", None)
             speaker = getattr(getattr(self.service, "dialogue", None), "speaker", None)
             text, unsure = ptt.hear(audio, objects, memory, speaker)
+            asked = ptt.unconfirmed()  # a "yes" to "Did you say …?" makes it one to learn from
+            self._awaiting_yes = None if asked is None else (ptt, memory, speaker, asked)
             self.post_message(Heard(text, unsure, speaker, ptt.enrolled(memory, speaker)))
             note = ptt.learn(memory, speaker)  # after the command is on its way
             if note:

@@ -126,6 +126,8 @@ class RemoteServer:
         self._threads: list[threading.Thread] = []
         self._unsubscribe: Callable[[], None] | None = None
         self._lock = threading.Lock()
+        # per user: audio heard unsurely, asked about, waiting for their next request
+        self._awaiting_yes: dict[str | None, Any] = {}
 
     # -- lifecycle ---------------------------------------------------------------------------
     def __enter__(self) -> RemoteServer:
@@ -301,19 +303,35 @@ class RemoteServer:
             return
         extra["waited_s"] = round(time.monotonic() - item.received, 3)
         self._reply(item.query, payloads.answer(user, replies, req.id, **extra))
-        if req.wav is not None and self.transcribe is None:
-            self._learn(user, heard)
+        if self.transcribe is None:
+            self._learn(user, heard if req.wav is not None else None)
 
     def _learn(self, user: str | None, heard: Any) -> None:
-        """After the answer: the user's voice profile learns from what was heard clearly
+        """After the answer: the user's voice profile learns from what was heard clearly, or
+        from audio heard unsurely that this request confirmed with "yes" to "Did you say …?"
         (`agent.voice.learn_from_use`); the user is who logged in, so no one else's."""
+        awaiting = self._awaiting_yes.pop(user, None)
+        take = getattr(getattr(self.agent, "dialogue", None), "take_heard_confirmed", None)
+        confirmed = take() if callable(take) else None
+        if heard is None and awaiting is None:
+            return
         try:
             from agent.voice import learn_from_use
         except ImportError:
             return
-        note = learn_from_use(getattr(self.agent, "memory", None), user, heard)
-        if note:
-            log.info("%s", note)
+        memory = getattr(self.agent, "memory", None)
+        notes = []
+        said_yes = isinstance(confirmed, str) and awaiting is not None
+        if said_yes and str(confirmed).lower().split() == str(awaiting.text).lower().split():
+            notes.append(learn_from_use(memory, user, awaiting, True))
+        if heard is not None and getattr(heard, "ok", False):
+            if getattr(heard, "unsure", False) is True:
+                self._awaiting_yes[user] = heard  # learned from if the next request says yes
+            else:
+                notes.append(learn_from_use(memory, user, heard))
+        for note in notes:
+            if note:
+                log.info("%s", note)
 
     def _keep_speaker(self, user: str | None) -> list[Any]:
         """An authenticated user cannot become someone else by saying "this is Alex"."""

@@ -184,13 +184,16 @@ def transcribe_wav(
     return transcribe(read_wav(path), SAMPLE_RATE, objects, owners, memory, speaker)
 
 
-def learn_from_use(memory: Any, speaker: str | None, transcript: Transcript) -> str | None:
+def learn_from_use(
+    memory: Any, speaker: str | None, transcript: Transcript, confirmed: bool = False
+) -> str | None:
     """After a command heard from `speaker` was acted on: add it to what their voice profile
-    learns from (`agent.voice.usage`; only commands trusted without asking); a line for the
-    person when their profile was made again, else None. Never raises."""
+    learns from (`agent.voice.usage`; commands trusted without asking, or `confirmed` with a
+    "yes" to "Did you say …?"); a line for the person when their profile was made again, else
+    None. Never raises."""
     from agent.voice.usage import learn_quietly
 
-    learned = learn_quietly(memory, speaker, transcript)
+    learned = learn_quietly(memory, speaker, transcript, confirmed)
     return None if learned is None else learned.message()
 
 

@@ -71,26 +71,39 @@ def _plus(old: Any, new: Any) -> Any:
     return new if old is None else old + new
 
 
-def due(record: Any) -> bool:
-    """Whether a learning record has gathered enough new commands for a solve."""
-    if not record.from_enrolment and record.commands < FIRST_SOLVE:
-        return False
+def due(record: Any, replaces_enrolment: bool = False) -> bool:
+    """Whether a learning record has gathered enough new commands for a solve.
+    `replaces_enrolment`: the person has an enrolled profile whose statistics were not kept
+    (enrolled before profiles grew from use): it is replaced only by as many commands as an
+    enrolment reads (`N_PROMPTS`)."""
+    from agent.voice.adapt import N_PROMPTS
+
+    if not record.from_enrolment:
+        first = max(FIRST_SOLVE, N_PROMPTS) if replaces_enrolment else FIRST_SOLVE
+        if record.commands < first:
+            return False
     return record.commands - record.solved_at >= RESOLVE_EVERY
 
 
 def learn_from(
-    memory: Any, speaker: str | None, transcript: Any, rng: np.random.Generator | None = None
+    memory: Any,
+    speaker: str | None,
+    transcript: Any,
+    rng: np.random.Generator | None = None,
+    confirmed: bool = False,
 ) -> Learned | None:
     """Add a command heard from `speaker` to what their voice profile learns from, and solve
     the profile again when it is due; None when nothing was learned (not trusted enough, no
-    such person, learning switched off, the audio cannot be aligned to the words)."""
+    such person, learning switched off, the audio cannot be aligned to the words).
+    `confirmed`: the person said yes to "Did you say …?" about it, so an `unsure` transcript
+    is learned from too."""
     from agent.voice.adapt import AdaptationError, noisy_copy, utterance_statistics
     from memory import UnknownRecordError
 
     speech = getattr(transcript, "speech", None)
     if memory is None or not speaker or speech is None:
         return None
-    if not transcript.ok or transcript.unsure:
+    if not transcript.ok or (transcript.unsure and not confirmed):
         return None
     try:
         user = memory.get_user(speaker)
@@ -122,7 +135,9 @@ def learn_from(
 
     with memory.transaction():
         record = memory.update_voice_learning(user.id, add)
-        if not record.enabled or not due(record):
+        profile = memory.voice_profile(user.id)
+        enrolled = profile is not None and profile.info.get("source") is None
+        if not record.enabled or not due(record, enrolled and not record.from_enrolment):
             return Learned(user.name, record.commands)
         a = _statistics(record.statistics, "plain", user.name)
         b = _statistics(record.denoised_statistics, "denoised", user.name)
@@ -176,11 +191,19 @@ def set_learning(memory: Any, user_id: int, on: bool) -> bool:
     return True
 
 
-def learn_quietly(memory: Any, speaker: str | None, transcript: Any) -> Learned | None:
+def learn_quietly(
+    memory: Any, speaker: str | None, transcript: Any, confirmed: bool = False
+) -> Learned | None:
     """`learn_from`, for the places that hear commands: learning is a side matter, so a
     failure in it is logged and the command goes on as if nothing was learned."""
     try:
-        return learn_from(memory, speaker, transcript)
+        return learn_from(memory, speaker, transcript, confirmed=confirmed)
     except Exception:
         log.exception("could not learn from %s's command", speaker)
         return None
+
+
+def same_words(a: str | None, b: str | None) -> bool:
+    """Whether two renderings of a sentence are the same words ("Did you say …?" quotes the
+    transcript; case and spacing aside)."""
+    return a is not None and b is not None and a.lower().split() == b.lower().split()

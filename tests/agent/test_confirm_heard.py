@@ -36,6 +36,22 @@ def test_an_unsure_fetch_is_asked_about_and_done_on_yes() -> None:
     assert agent.fetches == 1 and dm.pending is None
 
 
+def test_a_yes_says_which_words_were_heard_right() -> None:
+    """The words confirmed are kept once for the voice profile to learn from; a no, or a
+    command not asked about, confirms nothing."""
+    agent = FetchingAgent()
+    dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]
+    dm.handle("bring me my wallet", unsure=True)
+    assert dm.take_heard_confirmed() is None, "asked, not yet confirmed"
+    dm.handle("yes")
+    assert dm.take_heard_confirmed() == "bring me my wallet"
+    assert dm.take_heard_confirmed() is None, "once"
+    dm.handle("bring me my wallet", unsure=True)
+    dm.handle("no")
+    dm.handle("bring me my wallet")
+    assert dm.take_heard_confirmed() is None
+
+
 def test_an_unsure_fetch_answered_no_is_not_done() -> None:
     agent = FetchingAgent()
     dm = DialogueManager(agent, speaker="Alex")  # type: ignore[arg-type]

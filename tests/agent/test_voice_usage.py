@@ -243,27 +243,72 @@ def test_push_to_talk_and_remote_audio_learn_after_the_command(monkeypatch) -> N
     from tui.voice import PushToTalk
 
     learned: list = []
-    transcript = SimpleNamespace(text="get my wallet", ok=True, unsure=False)
+    clear = SimpleNamespace(text="get my wallet", ok=True, unsure=False)
+    unsure = SimpleNamespace(text="bring me my wallet", ok=True, unsure=True)
 
-    def learn_from_use(memory, speaker, t):
-        learned.append((memory, speaker, t))
+    def learn_from_use(memory, speaker, t, confirmed=False):
+        learned.append((memory, speaker, t.text, confirmed))
         return "(I now know Kim's voice a little better)"
 
+    heard = [clear]
     voice = SimpleNamespace(transcribe=lambda audio, sample_rate, memory=None, speaker=None:
-                            transcript, learn_from_use=learn_from_use)  # fmt: skip
+                            heard[0], learn_from_use=learn_from_use)  # fmt: skip
     ptt = PushToTalk(voice, None)
     assert ptt.learn("MEM", "Kim") is None, "nothing heard yet"
     ptt.hear(np.zeros(10, np.int16), [], "MEM", "Kim")
+    assert ptt.unconfirmed() is None
     assert ptt.learn("MEM", "Kim") == "(I now know Kim's voice a little better)"
-    assert learned == [("MEM", "Kim", transcript)]
+    assert learned == [("MEM", "Kim", "get my wallet", False)]
     assert ptt.learn("MEM", "Kim") is None, "each command once"
+    heard[0] = unsure
+    ptt.hear(np.zeros(10, np.int16), [], "MEM", "Kim")
+    assert ptt.unconfirmed() is unsure
+    ptt.learn("MEM", "Kim", unsure, confirmed=True)
+    assert learned[-1] == ("MEM", "Kim", "bring me my wallet", True)
 
     import agent.voice
 
     monkeypatch.setattr(agent.voice, "learn_from_use", learn_from_use)
-    server = remote.RemoteServer(SimpleNamespace(memory="MEM"), remote.ServeConfig())
-    server._learn("Kim", transcript)
-    assert learned[-1] == ("MEM", "Kim", transcript)
+    confirmed: list = [None]
+    dialogue = SimpleNamespace(take_heard_confirmed=lambda: confirmed.pop() if confirmed else None)
+    server = remote.RemoteServer(
+        SimpleNamespace(memory="MEM", dialogue=dialogue), remote.ServeConfig()
+    )
+    learned.clear()
+    server._learn("Kim", clear)
+    assert learned == [("MEM", "Kim", "get my wallet", False)]
+    server._learn("Kim", unsure)  # asked about: kept for Kim's next request
+    assert len(learned) == 1
+    confirmed.append("Bring me my  wallet")  # Kim's next request said yes to it
+    server._learn("Kim", None)
+    assert learned[-1] == ("MEM", "Kim", "bring me my wallet", True)
+    server._learn("Kim", unsure)
+    confirmed.append(None)  # answered no: nothing confirmed
+    server._learn("Kim", None)
+    assert len(learned) == 2 and server._awaiting_yes == {}
+
+
+def test_the_chat_learns_from_a_push_to_talk_command_confirmed_with_yes() -> None:
+    from tui.workers import ChatWorkers
+
+    learned: list = []
+    t = SimpleNamespace(text="bring me my wallet", ok=True, unsure=True)
+    ptt = SimpleNamespace(
+        learn=lambda m, s, tr, confirmed=False: learned.append((s, tr, confirmed))
+    )
+    said = ["bring me my wallet"]
+    app = SimpleNamespace(
+        service=SimpleNamespace(dialogue=SimpleNamespace(
+            take_heard_confirmed=lambda: said.pop() if said else None)),
+        post_message=lambda m: None,
+        _awaiting_yes=(ptt, "MEM", "Kim", t),
+    )  # fmt: skip
+    ChatWorkers._learn_if_confirmed(app)  # type: ignore[arg-type]
+    assert learned == [("Kim", t, True)] and app._awaiting_yes is None
+    app._awaiting_yes = (ptt, "MEM", "Kim", t)
+    said.append("get my keys")  # something else was confirmed
+    ChatWorkers._learn_if_confirmed(app)  # type: ignore[arg-type]
+    assert len(learned) == 1 and app._awaiting_yes is None
 
 
 def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, capsys) -> None:
@@ -284,3 +329,19 @@ def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, ca
     with Memory.open(mem_dir) as mem:
         record = mem.voice_learning(mem.get_user("Anna").id)
         assert record is not None and record.enabled
+
+
+def test_an_enrolment_without_statistics_is_replaced_only_after_as_many_commands() -> None:
+    """A profile enrolled before profiles grew from use kept no statistics: commands replace
+    it only once there are as many as an enrolment reads."""
+    from agent.voice.adapt import N_PROMPTS
+
+    record = SimpleNamespace(from_enrolment=False, commands=usage.FIRST_SOLVE, solved_at=0)
+    assert usage.due(record)
+    assert not usage.due(record, replaces_enrolment=True)
+    record.commands = max(usage.FIRST_SOLVE, N_PROMPTS)
+    assert usage.due(record, replaces_enrolment=True)
+    enrolled = SimpleNamespace(from_enrolment=True, commands=usage.RESOLVE_EVERY, solved_at=0)
+    assert usage.due(enrolled, replaces_enrolment=True)
+    enrolled.solved_at = usage.RESOLVE_EVERY
+    assert not usage.due(enrolled)
