@@ -317,12 +317,12 @@ class RemoteServer:
             return
         try:
             from agent.voice import learn_from_use
+            from agent.voice.usage import same_words
         except ImportError:
             return
         memory = getattr(self.agent, "memory", None)
         notes = []
-        said_yes = isinstance(confirmed, str) and awaiting is not None
-        if said_yes and str(confirmed).lower().split() == str(awaiting.text).lower().split():
+        if awaiting is not None and same_words(confirmed, str(awaiting.text)):
             notes.append(learn_from_use(memory, user, awaiting, True))
         if heard is not None and getattr(heard, "ok", False):
             if getattr(heard, "unsure", False) is True:

@@ -1,7 +1,8 @@
 """A voice profile from use: the recogniser adapts to a person from the commands they give.
 
 Each command heard from a known person and trusted without asking (`Transcript.ok` and not
-`unsure`) is force-aligned to the words heard, and its adaptation statistics
+`unsure`), or asked about ("Did you say …?") and confirmed with a yes, is force-aligned to
+the words heard, and its adaptation statistics
 (`agent.voice.adapt.Statistics`: some 64 KB whatever the number of commands, no audio) are
 added to that person's in the memory (`Memory.update_voice_learning`). After `FIRST_SOLVE`
 commands, and every `RESOLVE_EVERY` after that, their voice profile is solved again from all of
@@ -43,12 +44,14 @@ class Learned:
     user: str
     commands: int
     updated: bool = False
+    enrolled: bool = False  # the profile began with an enrolment
 
     def message(self) -> str | None:
         """A line for the person when their profile changed."""
         if not self.updated:
             return None
-        return (f"(I now know {self.user}'s voice a little better: adapted from "
+        source = "the enrolment and " if self.enrolled else ""
+        return (f"(I now know {self.user}'s voice a little better: adapted from {source}"
                 f"{self.commands} commands)")  # fmt: skip
 
 
@@ -163,7 +166,7 @@ def learn_from(
             user.id, lambda r: dataclasses.replace(r, solved_at=r.commands)
         )
     log.info("%s's voice profile solved again from %d commands", user.name, record.commands)
-    return Learned(user.name, record.commands, updated=True)
+    return Learned(user.name, record.commands, updated=True, enrolled=record.from_enrolment)
 
 
 def start_from_enrolment(memory: Any, user_id: int, adaptation: Any) -> None:

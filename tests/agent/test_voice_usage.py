@@ -111,7 +111,9 @@ def fit(dec, pcm: np.ndarray, text: str) -> float | None:
 
 # -- learning from use -------------------------------------------------------------------------
 @needs_espeak
-def test_commands_make_a_profile_that_fits_the_voice_better(mem_dir: Path, commands) -> None:
+def test_commands_make_a_profile_that_fits_the_voice_better(
+    mem_dir: Path, commands, capsys
+) -> None:
     learn, held_out = commands[: usage.FIRST_SOLVE], commands[usage.FIRST_SOLVE :]
     with Memory.open(mem_dir) as mem:
         anna = mem.get_user("Anna")
@@ -145,6 +147,10 @@ def test_commands_make_a_profile_that_fits_the_voice_better(mem_dir: Path, comma
         got = usage.learn_from(mem, "Anna", heard(text, pcm))
         assert got is not None and not got.updated
         assert mem.voice_profile(anna.id) == profile
+    assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
+    line = capsys.readouterr().out.strip()
+    assert f"from use ({usage.FIRST_SOLVE} commands)" in line, line
+    assert f"learned from {usage.FIRST_SOLVE + 1} commands since it started" in line
 
 
 @needs_espeak
@@ -231,6 +237,7 @@ def test_an_enrolment_is_added_to_not_replaced(mem_dir: Path, commands) -> None:
             if len(updated) == usage.RESOLVE_EVERY:
                 break
         assert updated == [False] * (usage.RESOLVE_EVERY - 1) + [True], "solved after 10, not 20"
+        assert got is not None and "from the enrolment and 10 commands" in str(got.message())
         profile = mem.voice_profile(anna.id)
         assert profile is not None and profile.info["source"] == "enrolment and use"
         stats = adapt.Statistics.from_bytes(mem.voice_learning(anna.id).statistics)  # type: ignore[arg-type, union-attr]
@@ -329,6 +336,12 @@ def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, ca
     with Memory.open(mem_dir) as mem:
         record = mem.voice_learning(mem.get_user("Anna").id)
         assert record is not None and record.enabled
+
+
+def test_the_words_confirmed_are_compared_as_words() -> None:
+    assert usage.same_words("Bring me my  wallet", "bring me my wallet")
+    assert not usage.same_words("bring me my keys", "bring me my wallet")
+    assert not usage.same_words(None, "bring me my wallet")
 
 
 def test_an_enrolment_without_statistics_is_replaced_only_after_as_many_commands() -> None:
