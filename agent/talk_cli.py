@@ -317,12 +317,25 @@ def _voice_problems(mem) -> list[str]:
     memory only checks that their files are there and not empty: what a valid adaptation is,
     only the recogniser knows."""
     profiles = mem.voice_profiles()
-    if not profiles:
+    learnings = mem.voice_learnings()
+    if not profiles and not learnings:
         return []
-    from agent.voice.adapt import check_mllr
+    from agent.voice.adapt import Statistics, check_mllr
 
     users = {u.id: u.name for u in mem.list_users()}
     problems = []
+    for r in learnings:
+        for what, data in (("", r.statistics), ("denoised ", r.denoised_statistics)):
+            if data is None:
+                continue
+            try:
+                Statistics.from_bytes(data)
+            except ValueError as exc:
+                who = users.get(r.user_id, f"user {r.user_id}")
+                problems.append(
+                    f"damaged {what}voice learning statistics ({who}): {exc}; they start again "
+                    f"with {who}'s next command (`pga voice forget` clears them now)"
+                )
     for p in profiles:
         for denoised in (False, True):
             path = mem.voice_profile_path(p.user_id, denoised)

@@ -251,3 +251,23 @@ def test_check_flags_a_damaged_voice_profile(mem_dir: Path, capsys) -> None:
     assert pga(mem_dir, "check") == 1
     out = capsys.readouterr().out
     assert "damaged voice profile file" in out and "(Anna)" in out and "memory ok" not in out
+
+
+def test_check_flags_damaged_voice_learning_statistics(mem_dir: Path, capsys) -> None:
+    import dataclasses
+
+    from agent.voice.adapt import Statistics
+
+    with Memory.open(mem_dir) as mem:
+        anna = mem.get_user("Anna").id
+        good = Statistics.empty().to_bytes()
+        mem.update_voice_learning(anna, lambda r: dataclasses.replace(r, statistics=good))
+    assert pga(mem_dir, "check") == 0
+    capsys.readouterr()
+    with Memory.open(mem_dir) as mem:
+        mem.update_voice_learning(
+            anna, lambda r: dataclasses.replace(r, denoised_statistics=b"garbage")
+        )
+    assert pga(mem_dir, "check") == 1
+    out = capsys.readouterr().out
+    assert "damaged denoised voice learning statistics (Anna)" in out and "memory ok" not in out
