@@ -149,7 +149,8 @@ class ChatWorkers(App[int]):
             speaker = getattr(getattr(self.service, "dialogue", None), "speaker", None)
             text, unsure = ptt.hear(audio, objects, memory, speaker)
             asked = ptt.unconfirmed()  # a "yes" to "Did you say …?" makes it one to learn from
-            self._awaiting_yes = None if asked is None else (ptt, memory, speaker, asked)
+            if asked is not None:  # (not cleared otherwise: this may be the spoken "yes")
+                self._awaiting_yes = (ptt, memory, speaker, asked)
             self.post_message(Heard(text, unsure, speaker, ptt.enrolled(memory, speaker)))
             note = ptt.learn(memory, speaker)  # after the command is on its way
             if note:
