@@ -457,12 +457,14 @@ class Statistics:
         import zipfile
 
         try:
-            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:  # a .npy: no `with`
                 version, g, k, counts = (z[n] for n in ("version", "g", "k", "counts"))
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            version = int(version)
+        except (OSError, ValueError, KeyError, EOFError, TypeError, AttributeError,
+                zipfile.BadZipFile) as exc:  # fmt: skip
             raise ValueError(f"not adaptation statistics ({exc})") from None
-        if int(version) != _STATS_VERSION:
-            raise ValueError(f"adaptation statistics of version {int(version)}, not "
+        if version != _STATS_VERSION:
+            raise ValueError(f"adaptation statistics of version {version}, not "
                              f"{_STATS_VERSION}")  # fmt: skip
         if (
             g.shape != (_STREAMS, _NCEP, _NCEP + 1, _NCEP + 1)

@@ -75,7 +75,11 @@ def test_statistics_survive_bytes_and_refuse_garbage() -> None:
     assert len(s.to_bytes()) < 100_000, "a few tens of KB, whatever the number of commands"
     bad_shape = adapt.Statistics(np.zeros((3, 13, 14, 13)), empty.k, 1, 1).to_bytes()
     inf = adapt.Statistics(empty.g + np.inf, empty.k, 1, 1).to_bytes()
-    for data in (b"", b"garbage", s.to_bytes()[:1000], bad_shape, inf):
+    import io
+
+    npy = io.BytesIO()
+    np.save(npy, np.zeros(3))  # a single array, not the archive
+    for data in (b"", b"garbage", s.to_bytes()[:1000], bad_shape, inf, npy.getvalue()):
         with pytest.raises(ValueError, match="adaptation statistics"):
             adapt.Statistics.from_bytes(data)
     with pytest.raises(adapt.AdaptationError):
