@@ -88,6 +88,7 @@ class DialogueManager:
         memory is asked about first ("Did you say …?") and done on "yes"."""
         from agent.intents import parse
 
+        self._heard_confirmed = None  # only this turn's "yes" counts
         if speaker:
             self.speaker = speaker
         agent = self.agent
@@ -143,8 +144,8 @@ class DialogueManager:
         return [f"Did you say “{intent.text}”?"]
 
     def take_heard_confirmed(self) -> str | None:
-        """The words the person last confirmed with "yes" to "Did you say …?" (once; None
-        when nothing was confirmed since the last call)."""
+        """The words the person confirmed with "yes" to "Did you say …?" in the last turn
+        (once; None when that turn confirmed nothing)."""
         words, self._heard_confirmed = self._heard_confirmed, None
         return words
 

@@ -70,13 +70,13 @@ def add_parsers(sub: argparse._SubParsersAction, endpoint: str, robot: str) -> N
 def _say(args: argparse.Namespace) -> int:
     from agent.service import AgentService, ServiceConfig
 
-    text, unsure = args.text, False
+    text, unsure, transcript = args.text, False, None
     if args.audio and text:
         print("pga: give the words or --audio FILE.wav, not both", file=sys.stderr)
         return 2
     if args.audio:
         from agent.service import household_speaker
-        from agent.voice import SAMPLE_RATE, learn_from_use, read_wav, transcribe
+        from agent.voice import SAMPLE_RATE, read_wav, transcribe
         from memory import Memory
 
         audio = read_wav(args.audio)  # a file that cannot be used: refused before the memory
@@ -84,8 +84,6 @@ def _say(args: argparse.Namespace) -> int:
         with Memory.open(memory_path(args.memory)) as mem:  # the grammar hears its names
             # and the speaker's voice profile, when they have one (`pga voice enrol`)
             transcript = transcribe(audio, SAMPLE_RATE, memory=mem, speaker=speaker)
-            # heard clearly: the speaker's voice profile learns from it (agent.voice.usage)
-            learned = learn_from_use(mem, speaker, transcript)
         if not transcript.text:
             print(f"pga: I heard no speech in {args.audio} — speak up, or type instead.")
             return 1
@@ -94,8 +92,6 @@ def _say(args: argparse.Namespace) -> int:
             print("pga: I didn't catch that clearly — please say it again.")
             return 1
         text, unsure = transcript.text, transcript.unsure
-        if learned:
-            print(learned)
     if not text:
         print("pga: say what? Give the words, or --audio FILE.wav", file=sys.stderr)
         return 2
@@ -112,10 +108,26 @@ def _say(args: argparse.Namespace) -> int:
         replies = svc.say(text, unsure=unsure)
         for reply in replies:
             print(reply.text)
+        if transcript is not None and args.user:
+            _learn_voice(svc, args.user, transcript)
         if replies and replies[-1].asks:
             intent = getattr(getattr(svc, "dialogue", None), "last_intent", None)
             print(one_turn_hint(intent, text if unsure else None))
     return 0
+
+
+def _learn_voice(svc, user: str, transcript) -> None:
+    """After the replies: `--user`'s voice profile learns from the recording, if it was heard
+    clearly and they are still the speaker ("this is Bob" is not Alex's voice). Only with
+    `--user`: a file given without one may be anyone's."""
+    from agent.voice import learn_from_use
+
+    dialogue = getattr(svc, "dialogue", None)
+    if dialogue is not None and str(dialogue.speaker).lower() != user.lower():
+        return
+    note = learn_from_use(getattr(svc, "memory", None), user, transcript)
+    if note:
+        print(note)
 
 
 def one_turn_hint(intent, heard: str | None = None) -> str:

@@ -58,15 +58,15 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     sub_parser("forget", help="delete a voice profile and what it learned").set_defaults(
         func=_forget
     )
-    from agent.voice.usage import FIRST_SOLVE, RESOLVE_EVERY
-
     learning = sub_parser(
         "learning",
         help="learn (or not) from the commands a person gives",
         description="Each command heard clearly from a person adds to what their voice profile "
-        f"is made from (statistics, no audio), and after {FIRST_SOLVE} commands, then every "
-        f"{RESOLVE_EVERY}, the profile is made again from all of them: someone who never "
-        "enrolled is heard better after a few days. On for everyone unless switched off here.",
+        # the numbers are agent.voice.usage's FIRST_SOLVE and RESOLVE_EVERY (a test holds
+        # them equal): importing it here would load the voice package for `pga --help`
+        "is made from (statistics, no audio), and after 10 commands, then every 10, the "
+        "profile is made again from all of them: someone who never enrolled is heard better "
+        "after a few days. On for everyone unless switched off here.",
     )
     learning.add_argument("state", choices=("on", "off"), help="on or off")
     learning.set_defaults(func=_learning)

@@ -661,7 +661,7 @@ def main(argv: Sequence[str]) -> int:
         f"profile grown from {USE_COMMANDS} commands of its own (seed {USE_SEED}, every other "
         f"one at {SNR_DB:g} dB SNR), learned from as heard "
         "(`agent.voice.usage`: those trusted without asking, and actions asked about that the "
-        "simulated person confirmed, saying yes only when right). "
+        "simulated person confirmed, saying yes only when what was heard meant what was said). "
         "Synthetic "
         "speech is far easier than real voices: these numbers are an upper bound for a person "
         "at a microphone."

@@ -56,7 +56,7 @@ class PushToTalk:
     def __init__(self, voice: Any, sounddevice: Any) -> None:
         self._voice = voice
         self._sd = sounddevice
-        self._last: Any = None  # the last transcript `hear` got, for `learn`
+        self._last: Any = None  # the last transcript `hear` got (`take_heard`)
 
     @classmethod
     def open(cls) -> PushToTalk:
@@ -137,30 +137,25 @@ class PushToTalk:
                 w.writeframes(audio.astype(np.int16).tobytes())
             return _heard_of(voice.transcribe_wav(str(path)))
 
-    def unconfirmed(self) -> Any:
-        """The transcript `hear` got when it was heard only just clearly (`unsure`): an action
-        in it is asked about first ("Did you say …?"), and a "yes" makes it one to `learn`
-        from with `confirmed`. None otherwise."""
-        t = self._last
-        return t if getattr(t, "ok", False) and getattr(t, "unsure", False) is True else None
+    def take_heard(self) -> Any:
+        """The transcript the last `hear` got (once; None when there is none): its speaker's
+        voice profile may `learn` from it once the turn it started is done."""
+        transcript, self._last = self._last, None
+        return transcript
 
     def learn(
-        self, memory: Any, speaker: str | None, transcript: Any = None, confirmed: bool = False
+        self, memory: Any, speaker: str | None, transcript: Any, confirmed: bool = False
     ) -> str | None:
-        """After the command `hear` got (or `transcript`) was handed on: let the speaker's
-        voice profile learn from it (`agent.voice.learn_from_use`: a command heard clearly, or
-        one the person `confirmed`); a line for the person when their profile changed, else
-        None."""
+        """Let the speaker's voice profile learn from `transcript` (`agent.voice.learn_from_use`:
+        a command heard clearly, or one the person `confirmed` with "yes" to "Did you say
+        …?"); a line for the person when their profile changed, else None."""
         fn = getattr(self._voice, "learn_from_use", None)
-        if transcript is None:
-            transcript, self._last = self._last, None
         if fn is None or transcript is None or memory is None or not speaker:
             return None
-        note = (
-            fn(memory, speaker, transcript, confirmed)
-            if confirmed
-            else fn(memory, speaker, transcript)
-        )
+        if confirmed:
+            note = fn(memory, speaker, transcript, confirmed)
+        else:
+            note = fn(memory, speaker, transcript)
         return note if isinstance(note, str) else None
 
 

@@ -38,8 +38,11 @@ class ChatWorkers(App[int]):
     choices: list[Choice] | None
     household: str
     _talk_stop: threading.Event | None
-    # (push-to-talk, memory, speaker, transcript) of a command heard unsurely, until the next turn
-    _awaiting_yes: tuple[Any, Any, Any, Any] | None = None
+    # (push-to-talk, memory, speaker, transcript) of what push-to-talk last heard, until the
+    # turn it started is done; and of the last two heard unsurely (an action in them is asked
+    # about, and a "yes" makes them ones to learn from), until a turn not heard unsurely
+    _heard: tuple[Any, Any, Any, Any] | None = None
+    _awaiting_yes: tuple[tuple[Any, Any, Any, Any], ...] = ()
 
     @work(thread=True, group="service", exit_on_error=False)
     def _start_service(self) -> None:
@@ -68,23 +71,48 @@ class ChatWorkers(App[int]):
             self.post_message(TurnFailed(describe_error(exc)))
             return
         self.post_message(TurnDone(list(replies)))
-        if not unsure:  # the turn after one heard unsurely: was it a yes to "Did you say …?"
-            self._learn_if_confirmed()
+        self._learn_after_turn(text, unsure)  # after the reply: it takes about half a second
 
-    def _learn_if_confirmed(self) -> None:
-        """A push-to-talk command asked about and confirmed with "yes" was heard right: its
-        speaker's voice profile learns from it (in this turn's worker, after the reply)."""
-        awaiting, self._awaiting_yes = self._awaiting_yes, None
-        take = getattr(getattr(self.service, "dialogue", None), "take_heard_confirmed", None)
-        words = take() if callable(take) else None
-        if awaiting is None or not isinstance(words, str):
+    def _keep_heard(self, ptt: PushToTalk, memory: Any, speaker: str | None) -> None:
+        """What push-to-talk just heard, kept for `_learn_after_turn`."""
+        transcript = ptt.take_heard()
+        if transcript is None:
             return
-        ptt, memory, speaker, transcript = awaiting
-        if words.lower().split() != str(transcript.text).lower().split():
-            return  # another question was confirmed (typed, or a later one)
-        note = ptt.learn(memory, speaker, transcript, confirmed=True)  # never raises
-        if note:
-            self.post_message(Notice(note))
+        entry = (ptt, memory, speaker, transcript)
+        self._heard = entry
+        if getattr(transcript, "ok", False) and getattr(transcript, "unsure", False) is True:
+            self._awaiting_yes = (*self._awaiting_yes[-1:], entry)
+
+    def _learn_after_turn(self, text: str, unsure: bool) -> None:
+        """The speaker's voice profile learns from what push-to-talk heard for this turn, if
+        it was heard clearly and the speaker is still who it was ("this is Bob" is not Alex's
+        voice), and from a command heard unsurely that this turn confirmed with "yes" to
+        "Did you say …?"."""
+
+        def same(a: Any, b: Any) -> bool:
+            return str(a).lower().split() == str(b).lower().split()
+
+        heard, self._heard = self._heard, None
+        dialogue = getattr(self.service, "dialogue", None)
+        take = getattr(dialogue, "take_heard_confirmed", None)
+        words = take() if callable(take) else None
+        notes = []
+        if isinstance(words, str):
+            for entry in self._awaiting_yes:
+                if same(words, entry[3].text):
+                    self._awaiting_yes = tuple(e for e in self._awaiting_yes if e is not entry)
+                    ptt, memory, speaker, transcript = entry
+                    notes.append(ptt.learn(memory, speaker, transcript, confirmed=True))
+                    break
+        if not unsure:
+            self._awaiting_yes = ()
+        if heard is not None and same(heard[3].text, text):
+            ptt, memory, speaker, transcript = heard
+            if speaker == getattr(dialogue, "speaker", None):
+                notes.append(ptt.learn(memory, speaker, transcript))  # never raises
+        for note in notes:
+            if note:
+                self.post_message(Notice(note))
 
     @work(thread=True, group="stop", exit_on_error=False)
     def _stop_service(self) -> None:
@@ -148,13 +176,8 @@ class ChatWorkers(App[int]):
             memory = getattr(agent, "memory", None)
             speaker = getattr(getattr(self.service, "dialogue", None), "speaker", None)
             text, unsure = ptt.hear(audio, objects, memory, speaker)
-            asked = ptt.unconfirmed()  # a "yes" to "Did you say …?" makes it one to learn from
-            if asked is not None:  # (not cleared otherwise: this may be the spoken "yes")
-                self._awaiting_yes = (ptt, memory, speaker, asked)
+            self._keep_heard(ptt, memory, speaker)  # learned from after its turn
             self.post_message(Heard(text, unsure, speaker, ptt.enrolled(memory, speaker)))
-            note = ptt.learn(memory, speaker)  # after the command is on its way
-            if note:
-                self.post_message(Notice(note))
         except VoiceUnavailable as exc:
             self.post_message(Notice(str(exc), "error"))
         except Exception as exc:

@@ -472,6 +472,8 @@ class Statistics:
             or counts.shape != (2,)
         ):
             raise ValueError("adaptation statistics of the wrong shape for this model")
+        if g.dtype.kind not in "fiu" or k.dtype.kind not in "fiu" or counts.dtype.kind not in "iu":
+            raise ValueError("adaptation statistics that are not numbers")
         if not (np.isfinite(g).all() and np.isfinite(k).all()) or (counts < 0).any():
             raise ValueError("adaptation statistics that hold impossible numbers")
         return cls(g.astype(np.float64), k.astype(np.float64), int(counts[0]), int(counts[1]))

@@ -129,8 +129,14 @@ def learn_from(
     def add(old: Any) -> Any:
         if not old.enabled:
             return None
-        a = _plus(_statistics(old.statistics, "plain", user.name), plain)
-        b = _plus(_statistics(old.denoised_statistics, "denoised", user.name), noisy)
+        a = _statistics(old.statistics, "plain", user.name)
+        b = _statistics(old.denoised_statistics, "denoised", user.name)
+        if (a is None) != (old.statistics is None) or (b is None) != (
+            old.denoised_statistics is None
+        ):  # damaged: everything starts again, counts too (they count what the sums hold)
+            old = dataclasses.replace(old, commands=0, solved_at=0, from_enrolment=False)
+            a = b = None
+        a, b = _plus(a, plain), _plus(b, noisy)
         return dataclasses.replace(
             old, commands=old.commands + 1, statistics=None if a is None else a.to_bytes(),
             denoised_statistics=None if b is None else b.to_bytes(),
@@ -138,9 +144,11 @@ def learn_from(
 
     with memory.transaction():
         record = memory.update_voice_learning(user.id, add)
+        if not record.enabled:  # switched off meanwhile: nothing was added
+            return None
         profile = memory.voice_profile(user.id)
         enrolled = profile is not None and profile.info.get("source") is None
-        if not record.enabled or not due(record, enrolled and not record.from_enrolment):
+        if not due(record, enrolled and not record.from_enrolment):
             return Learned(user.name, record.commands)
         a = _statistics(record.statistics, "plain", user.name)
         b = _statistics(record.denoised_statistics, "denoised", user.name)

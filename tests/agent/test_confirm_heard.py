@@ -50,6 +50,10 @@ def test_a_yes_says_which_words_were_heard_right() -> None:
     dm.handle("no")
     dm.handle("bring me my wallet")
     assert dm.take_heard_confirmed() is None
+    dm.handle("bring me my wallet", unsure=True)
+    dm.handle("yes")
+    dm.handle("what can you do")  # a turn later: that yes is no longer this turn's
+    assert dm.take_heard_confirmed() is None
 
 
 def test_an_unsure_fetch_answered_no_is_not_done() -> None:

@@ -79,7 +79,10 @@ def test_statistics_survive_bytes_and_refuse_garbage() -> None:
 
     npy = io.BytesIO()
     np.save(npy, np.zeros(3))  # a single array, not the archive
-    for data in (b"", b"garbage", s.to_bytes()[:1000], bad_shape, inf, npy.getvalue()):
+    words = io.BytesIO()
+    np.savez(words, version=1, g=np.full(empty.g.shape, "x"), k=empty.k, counts=np.array([1, 1]))
+    for data in (b"", b"garbage", s.to_bytes()[:1000], bad_shape, inf, npy.getvalue(),
+                 words.getvalue()):  # fmt: skip
         with pytest.raises(ValueError, match="adaptation statistics"):
             adapt.Statistics.from_bytes(data)
     with pytest.raises(adapt.AdaptationError):
@@ -168,7 +171,9 @@ def test_what_is_not_clear_or_not_wanted_is_not_learned(mem_dir: Path, commands)
         assert usage.learn_from(mem, "Nobody", heard(text, pcm)) is None
         assert usage.learn_from(mem, None, heard(text, pcm)) is None
         assert usage.learn_from(None, "Anna", heard(text, pcm)) is None
-        assert usage.learn_from(mem, "Anna", heard("fetch my passport", pcm[:300])) is None
+        assert (
+            usage.learn_from(mem, "Anna", heard("fetch my passport", pcm[:300])) is None
+        )  # too short
         assert mem.voice_learning(anna.id) is None, "nothing stored for any of them"
         assert usage.set_learning(mem, anna.id, False)
         assert not usage.set_learning(mem, anna.id, False)
@@ -201,11 +206,12 @@ def test_damaged_statistics_start_again_and_a_failure_loses_no_command(
             anna.id, lambda r: dataclasses.replace(r, commands=3, statistics=b"damaged")
         )
         got = usage.learn_from(mem, "Anna", heard(text, pcm))
-        assert got is not None and got.commands == 4
+        assert got is not None and got.commands == 1, "the counts start again with the sums"
         assert "unusable" in caplog.text
         record = mem.voice_learning(anna.id)
         assert record is not None and record.statistics is not None
         assert adapt.Statistics.from_bytes(record.statistics).utterances == 1
+        assert (record.solved_at, record.from_enrolment) == (0, False)
 
         def broken(*_a, **_k):
             raise RuntimeError("the aligner broke")
@@ -213,7 +219,7 @@ def test_damaged_statistics_start_again_and_a_failure_loses_no_command(
         monkeypatch.setattr(adapt, "utterance_statistics", broken)
         assert usage.learn_quietly(mem, "Anna", heard(text, pcm)) is None
         assert "could not learn" in caplog.text
-        assert mem.voice_learning(anna.id).commands == 4  # type: ignore[union-attr]
+        assert mem.voice_learning(anna.id).commands == 1  # type: ignore[union-attr]
     with Memory.open(mem_dir) as mem, pytest.raises(ValueError, match="whole number"):
         mem.update_voice_learning(
             mem.get_user("Anna").id, lambda r: dataclasses.replace(r, commands=-1)
@@ -261,21 +267,17 @@ def test_push_to_talk_and_remote_audio_learn_after_the_command(monkeypatch) -> N
         learned.append((memory, speaker, t.text, confirmed))
         return "(I now know Kim's voice a little better)"
 
-    heard = [clear]
     voice = SimpleNamespace(transcribe=lambda audio, sample_rate, memory=None, speaker=None:
-                            heard[0], learn_from_use=learn_from_use)  # fmt: skip
+                            clear, learn_from_use=learn_from_use)  # fmt: skip
     ptt = PushToTalk(voice, None)
-    assert ptt.learn("MEM", "Kim") is None, "nothing heard yet"
+    assert ptt.take_heard() is None, "nothing heard yet"
     ptt.hear(np.zeros(10, np.int16), [], "MEM", "Kim")
-    assert ptt.unconfirmed() is None
-    assert ptt.learn("MEM", "Kim") == "(I now know Kim's voice a little better)"
+    assert ptt.take_heard() is clear and ptt.take_heard() is None, "once"
+    assert ptt.learn("MEM", "Kim", clear) == "(I now know Kim's voice a little better)"
     assert learned == [("MEM", "Kim", "get my wallet", False)]
-    assert ptt.learn("MEM", "Kim") is None, "each command once"
-    heard[0] = unsure
-    ptt.hear(np.zeros(10, np.int16), [], "MEM", "Kim")
-    assert ptt.unconfirmed() is unsure
     ptt.learn("MEM", "Kim", unsure, confirmed=True)
     assert learned[-1] == ("MEM", "Kim", "bring me my wallet", True)
+    assert ptt.learn(None, "Kim", clear) is None and ptt.learn("MEM", None, clear) is None
 
     import agent.voice
 
@@ -299,30 +301,85 @@ def test_push_to_talk_and_remote_audio_learn_after_the_command(monkeypatch) -> N
     assert len(learned) == 2 and server._awaiting_yes == {}
 
 
-def test_the_chat_learns_from_a_push_to_talk_command_confirmed_with_yes() -> None:
-    from tui.workers import ChatWorkers
+class _Chat:
+    """Just enough of the chat for its push-to-talk bookkeeping (`tui.workers.ChatWorkers`):
+    a dialogue whose turns say what they confirmed and who is speaking after them."""
 
-    learned: list = []
-    t = SimpleNamespace(text="bring me my wallet", ok=True, unsure=True)
-    ptt = SimpleNamespace(
-        learn=lambda m, s, tr, confirmed=False: learned.append((s, tr, confirmed))
-    )
-    said = ["bring me my wallet"]
-    app = SimpleNamespace(
-        service=SimpleNamespace(dialogue=SimpleNamespace(
-            take_heard_confirmed=lambda: said.pop() if said else None)),
-        post_message=lambda m: None,
-        _awaiting_yes=(ptt, "MEM", "Kim", t),
-    )  # fmt: skip
-    ChatWorkers._learn_if_confirmed(app)  # type: ignore[arg-type]
-    assert learned == [("Kim", t, True)] and app._awaiting_yes is None
-    app._awaiting_yes = (ptt, "MEM", "Kim", t)
-    said.append("get my keys")  # something else was confirmed
-    ChatWorkers._learn_if_confirmed(app)  # type: ignore[arg-type]
-    assert len(learned) == 1 and app._awaiting_yes is None
+    def __init__(self) -> None:
+        from tui.workers import ChatWorkers
+
+        self.learned: list = []
+        self.notes: list = []
+        self.confirmed: str | None = None
+        self.dialogue = SimpleNamespace(speaker="Kim", take_heard_confirmed=self._take)
+        self.service = SimpleNamespace(dialogue=self.dialogue)
+        self.post_message = lambda m: self.notes.append(m)
+        self._heard = None
+        self._awaiting_yes = ()
+        self.ptt = SimpleNamespace(
+            take_heard=lambda: self.next_heard,
+            learn=self._learn,
+        )
+        self.next_heard = None
+        self._keep = lambda: ChatWorkers._keep_heard(self, self.ptt, "MEM", "Kim")  # type: ignore[arg-type]
+        self._after = lambda text, unsure, confirmed=None, speaker="Kim": self._turn(
+            ChatWorkers._learn_after_turn, text, unsure, confirmed, speaker
+        )
+
+    def _learn(self, memory, who, t, confirmed=False) -> None:
+        if confirmed or not t.unsure:  # as `agent.voice.usage.learn_from` decides
+            self.learned.append((who, t.text, confirmed))
+
+    def _take(self) -> str | None:
+        words, self.confirmed = self.confirmed, None
+        return words
+
+    def _turn(self, fn, text, unsure, confirmed, speaker) -> None:
+        self.confirmed, self.dialogue.speaker = confirmed, speaker
+        fn(self, text, unsure)
+
+    def talk(self, text: str, unsure: bool = False, ok: bool = True) -> None:
+        self.next_heard = SimpleNamespace(text=text, ok=ok, unsure=unsure)
+        self._keep()
+
+
+def test_the_chat_learns_after_the_turn_and_from_a_spoken_yes() -> None:
+    chat = _Chat()
+    chat.talk("get my wallet")
+    chat._after("get my wallet", False)
+    assert chat.learned == [("Kim", "get my wallet", False)]
+    # heard unsurely, asked about; the "yes" is heard unsurely too, and confirms it
+    chat.talk("bring me my wallet", unsure=True)
+    chat._after("bring me my wallet", True)  # "Did you say …?"
+    chat.talk("yes", unsure=True)
+    chat._after("yes", True, confirmed="bring me my wallet")
+    assert chat.learned[-1] == ("Kim", "bring me my wallet", True)
+    assert sum(c for _w, _t, c in chat.learned) == 1
+    # answered no: nothing confirmed, and a later yes to other words learns nothing of it
+    chat.talk("bring me my keys", unsure=True)
+    chat._after("bring me my keys", True)
+    chat.talk("no")
+    chat._after("no", False)
+    assert chat._awaiting_yes == ()
+    chat._after("yes", False, confirmed="bring me my keys")
+    assert sum(c for _w, _t, c in chat.learned) == 1
+    # "this is Bob": the speaker changed in that turn, so it is not Kim's voice to learn
+    before = len(chat.learned)
+    chat.talk("this is bob")
+    chat._after("this is bob", False, speaker="Bob")
+    assert len(chat.learned) == before
+    # what was heard but not sent (not caught), then a typed turn: nothing learned
+    chat.talk("get my phone", ok=False)
+    chat._after("where is my phone", False, speaker="Kim")
+    assert len(chat.learned) == before
 
 
 def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, capsys) -> None:
+    with pytest.raises(SystemExit):
+        main(["voice", "learning", "--help"])
+    said = " ".join(capsys.readouterr().out.split())
+    want = f"after {usage.FIRST_SOLVE} commands, then every {usage.RESOLVE_EVERY}, the profile"
+    assert want in said, "the help's numbers are the code's"
     base = ["voice", "learning", "--memory", str(mem_dir)]
     assert main([*base, "--user", "Anna", "off"]) == 0
     assert "No longer learning Anna's voice" in capsys.readouterr().out
@@ -362,3 +419,18 @@ def test_an_enrolment_without_statistics_is_replaced_only_after_as_many_commands
     assert usage.due(enrolled, replaces_enrolment=True)
     enrolled.solved_at = usage.RESOLVE_EVERY
     assert not usage.due(enrolled)
+
+
+def test_pga_say_audio_learns_for_the_user_it_names_after_the_replies(monkeypatch, capsys) -> None:
+    import agent.voice
+    from agent.talk_cli import _learn_voice
+
+    learned: list = []
+    monkeypatch.setattr(agent.voice, "learn_from_use",
+                        lambda m, who, t: learned.append((m, who)) or "(better now)")  # fmt: skip
+    svc = SimpleNamespace(memory="MEM", dialogue=SimpleNamespace(speaker="Kim"))
+    _learn_voice(svc, "kim", SimpleNamespace(text="get my wallet"))
+    assert learned == [("MEM", "kim")] and "(better now)" in capsys.readouterr().out
+    svc.dialogue.speaker = "Bob"  # "this is Bob": not Kim's voice to learn
+    _learn_voice(svc, "Kim", SimpleNamespace(text="this is bob"))
+    assert len(learned) == 1

@@ -157,8 +157,8 @@ def test_v3_gives_the_fixture_voice_profiles(v1: Path, tmp_path: Path) -> None:
 
 
 def test_v4_keeps_what_a_voice_profile_learns_through_backup(v1: Path, tmp_path: Path) -> None:
-    """The v1 fixture, migrated, stores voice learning in the database; a backup carries it
-    and deleting the user deletes it."""
+    """The v1 fixture, migrated, stores voice learning in the database, and a backup carries
+    it."""
     import dataclasses
 
     with Memory.open(v1) as mem:
