@@ -232,7 +232,9 @@ def enrol_voices(
 
 def learn_voices(
     objects: list[Any], owners: list[str], folder: str, rng: np.random.Generator
-) -> tuple[dict[str, tuple[str | None, str | None]], dict[str, int], dict[str, int]]:
+) -> tuple[
+    dict[str, tuple[str | None, str | None]], dict[str, int], dict[str, int], dict[str, set[str]]
+]:
     """Each of `VOICES` as a person who never enrolled, after `USE_COMMANDS` commands: each
     heard (a stream, as in `_decode_rows`) with the profile the memory holds for them then,
     and learned from with `agent.voice.usage.learn_from`, as `pga chat --voice` does after a
@@ -240,7 +242,8 @@ def learn_voices(
     was said is used only as the person would use it, to answer "Did you say …?" about an
     action heard unsurely (yes when it is right: then it is learned from, as the chat does).
     ({voice: (its MLLR file, the one for denoised speech; None: none made)}, {voice: commands
-    learned from}, {voice: of those, confirmed with yes}); the memory is made in `folder`."""
+    learned from}, {voice: of those, confirmed with yes}, {voice: the sentences it said});
+    the memory is made in `folder`."""
     from dataclasses import replace
     from pathlib import Path
 
@@ -255,11 +258,13 @@ def learn_voices(
     profiles: dict[str, tuple[str | None, str | None]] = {}
     learned: dict[str, int] = {}
     confirmed: dict[str, int] = {}
+    spoken: dict[str, set[str]] = {}
     with Memory.open(Path(folder) / "memory") as mem:
         for i, voice in enumerate(VOICES):
             user = mem.ensure_user(f"Voice {i + 1}")
             learned[voice] = confirmed[voice] = 0
             mine = [c for c in cases if c.voice == voice][:USE_COMMANDS]
+            spoken[voice] = {c.text for c in mine}
             for j, case in enumerate(mine):
                 plain, noisy = (mem.voice_profile_path(user.id, d) for d in (False, True))
                 key = (None if plain is None else str(plain), None if noisy is None else str(noisy))
@@ -289,7 +294,7 @@ def learn_voices(
             print(f"  {voice}: learned from {learned[voice]} of {len(mine)} commands "
                   f"({confirmed[voice]} confirmed with yes), profile "
                   f"{'made' if keep[0] else 'not made'}")  # fmt: skip
-    return profiles, learned, confirmed
+    return profiles, learned, confirmed, spoken
 
 
 def enrolment_prompts_for(objects: list[Any], owners: list[str], seed: int) -> list[str]:
@@ -603,8 +608,9 @@ def main(argv: Sequence[str]) -> int:
         # the same utterances again, each voice heard with the profile its use grew
         with tempfile.TemporaryDirectory(prefix="pga-use-") as tmp:
             t0 = time.perf_counter()
-            grown, learned, confirmed = learn_voices(objects, owners, tmp,
-                                                     np.random.default_rng(USE_SEED))  # fmt: skip
+            grown, learned, confirmed, said = learn_voices(
+                objects, owners, tmp, np.random.default_rng(USE_SEED)
+            )
             metrics["use_s_per_voice"] = round((time.perf_counter() - t0) / len(VOICES), 2)
             metrics["use_commands_per_voice"] = USE_COMMANDS
             metrics["use_commands_learned_from"] = sum(learned.values())
@@ -618,6 +624,13 @@ def main(argv: Sequence[str]) -> int:
                 cases, recs.__getitem__, np.random.default_rng(args.seed + 1), objects, owners
             )
         metrics.update(_metrics(use_rows, use_oog, "_from_use"))
+        # utterances whose sentence their voice had said in use, and the accuracy without them
+        metrics["utterances_said_in_use"] = sum(c.text in said[c.voice] for c in cases)
+        for cond in ("clean", "noisy"):
+            rs = [r for r in use_rows if r["cond"] == cond and r["text"] not in said[r["voice"]]]
+            metrics[f"command_accuracy_{cond}_from_use_unheard"] = round(
+                sum(r["right"] for r in rs) / max(1, len(rs)), 4
+            )
     targets = {
         "command_accuracy_clean": results.Target(">=", 0.95),
         "command_accuracy_noisy": results.Target(">=", 0.85),
