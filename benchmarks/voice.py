@@ -507,6 +507,41 @@ def _decode_rows(
     return rows, oog
 
 
+def _heard_with(
+    profiles: dict[str, tuple[str | None, str | None]],
+    cfg: Any,
+    cases: Sequence[Case],
+    seed: int,
+    objects: list[Any],
+    owners: list[str],
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """`_decode_rows` with each voice heard with its own profile ({voice: (MLLR file, the one
+    for denoised speech)}), on the same noise as the rows without one."""
+    from dataclasses import replace
+
+    from agent.voice import Recognizer
+
+    recs = {
+        v: Recognizer(objects, owners, replace(cfg, mllr=p, denoised_mllr=d))
+        for v, (p, d) in profiles.items()
+    }
+    return _decode_rows(cases, recs.__getitem__, np.random.default_rng(seed + 1), objects, owners)
+
+
+def _accuracy_without(
+    rows: list[dict[str, Any]], seen: dict[str, set[str]], suffix: str
+) -> dict[str, float]:
+    """Command accuracy per condition over the rows whose sentence their voice had not
+    spoken before (`seen`: voice -> sentences it read at enrolment or said in use)."""
+    out = {}
+    for cond in ("clean", "noisy"):
+        rs = [r for r in rows if r["cond"] == cond and r["text"] not in seen[r["voice"]]]
+        out[f"command_accuracy_{cond}_{suffix}"] = round(
+            sum(r["right"] for r in rs) / max(1, len(rs)), 4
+        )
+    return out
+
+
 def _metrics(rows: list[dict[str, Any]], oog: list[dict[str, Any]], suffix: str = "") -> dict:
     metrics: dict[str, float] = {}
     for cond in ("clean", "noisy"):
@@ -555,8 +590,6 @@ def main(argv: Sequence[str]) -> int:
     if args.calibrate:
         return calibrate()
 
-    from dataclasses import replace
-
     from agent.voice import Recognizer, RecognizerConfig
 
     objects, owners = vocabulary()
@@ -582,13 +615,8 @@ def main(argv: Sequence[str]) -> int:
             t0 = time.perf_counter()
             profiles = enrol_voices(objects, owners, tmp)
             metrics["enrolment_s_per_voice"] = round((time.perf_counter() - t0) / len(VOICES), 2)
-            recs = {
-                v: Recognizer(objects, owners, replace(cfg, mllr=p, denoised_mllr=d))
-                for v, (p, d) in profiles.items()
-            }
-            enrolled_rows, enrolled_oog = _decode_rows(
-                cases, recs.__getitem__, np.random.default_rng(args.seed + 1), objects, owners
-            )
+            enrolled_rows, enrolled_oog = _heard_with(profiles, cfg, cases, args.seed, objects,
+                                                      owners)  # fmt: skip
         metrics.update(_metrics(enrolled_rows, enrolled_oog, "_enrolled"))
         # utterances whose sentence their voice read at enrolment, and the accuracy without them
         read = {
@@ -596,13 +624,7 @@ def main(argv: Sequence[str]) -> int:
             for i, v in enumerate(VOICES)
         }
         metrics["utterances_read_at_enrolment"] = sum(c.text in read[c.voice] for c in cases)
-        for cond in ("clean", "noisy"):
-            rs = [
-                r for r in enrolled_rows if r["cond"] == cond and r["text"] not in read[r["voice"]]
-            ]
-            metrics[f"command_accuracy_{cond}_enrolled_unread"] = round(
-                sum(r["right"] for r in rs) / max(1, len(rs)), 4
-            )
+        metrics.update(_accuracy_without(enrolled_rows, read, "enrolled_unread"))
     use_rows: list[dict[str, Any]] = []
     if not args.no_use:
         # the same utterances again, each voice heard with the profile its use grew
@@ -616,21 +638,11 @@ def main(argv: Sequence[str]) -> int:
             metrics["use_commands_learned_from"] = sum(learned.values())
             metrics["use_commands_confirmed_with_yes"] = sum(confirmed.values())
             metrics["use_profiles_made"] = sum(p[0] is not None for p in grown.values())
-            recs = {
-                v: Recognizer(objects, owners, replace(cfg, mllr=p, denoised_mllr=d))
-                for v, (p, d) in grown.items()
-            }
-            use_rows, use_oog = _decode_rows(
-                cases, recs.__getitem__, np.random.default_rng(args.seed + 1), objects, owners
-            )
+            use_rows, use_oog = _heard_with(grown, cfg, cases, args.seed, objects, owners)
         metrics.update(_metrics(use_rows, use_oog, "_from_use"))
         # utterances whose sentence their voice had said in use, and the accuracy without them
         metrics["utterances_said_in_use"] = sum(c.text in said[c.voice] for c in cases)
-        for cond in ("clean", "noisy"):
-            rs = [r for r in use_rows if r["cond"] == cond and r["text"] not in said[r["voice"]]]
-            metrics[f"command_accuracy_{cond}_from_use_unheard"] = round(
-                sum(r["right"] for r in rs) / max(1, len(rs)), 4
-            )
+        metrics.update(_accuracy_without(use_rows, said, "from_use_unheard"))
     targets = {
         "command_accuracy_clean": results.Target(">=", 0.95),
         "command_accuracy_noisy": results.Target(">=", 0.85),

@@ -17,25 +17,15 @@ import pytest
 from agent.cli import main
 from agent.intents import KnownObject
 from agent.voice import adapt, usage
-from agent.voice.audio import pad
 from memory import Memory
+from tests.agent.test_voice_adapt import FIXTURE, needs_espeak, spoken
 
-needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="no espeak-ng")
-FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "memory_v1"
 KNOWN = [
     KnownObject(1, "Anna", "sleeping pills", ("pills I take at night",)),
     KnownObject(2, "Anna", "wallet"),
     KnownObject(3, "Bob", "phone", ("mobile",)),
 ]
 OWNERS = ["Anna", "Bob"]
-
-
-def spoken(text: str, voice: str = "en+m3", speed: int = 150, seed: int = 0) -> np.ndarray:
-    from agent.voice import synthesize
-
-    rng = np.random.default_rng(seed)
-    x = pad(synthesize(text, voice, speed), 0.3, 0.5).astype(np.float64)
-    return np.clip(x + rng.normal(0.0, 2.0, x.size), -32768, 32767).astype(np.int16)
 
 
 @pytest.fixture
