@@ -341,7 +341,13 @@ def _forget(args: argparse.Namespace) -> int:
         except UnknownRecordError:
             print(f"{name} is not in this memory, so has no voice profile")
             return 0
+        had = mem.voice_profile(user.id) is not None
         gone = mem.delete_voice_profile(user.id)
-    print(f"Deleted {user.name}'s voice profile and what it learned from their commands."
-          if gone else f"{user.name} has no voice profile")  # fmt: skip
+    if had:
+        print(f"Deleted {user.name}'s voice profile and what it learned from their commands.")
+    elif gone:
+        print(f"{user.name} had no voice profile yet; deleted what it had learned from their "
+              "commands.")  # fmt: skip
+    else:
+        print(f"{user.name} has no voice profile")
     return 0

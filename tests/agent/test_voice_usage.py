@@ -385,8 +385,15 @@ def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, ca
         main([*base, "--user", "Anna", "maybe"])
     assert refused.value.code == 2
     with Memory.open(mem_dir) as mem:
-        record = mem.voice_learning(mem.get_user("Anna").id)
+        anna = mem.get_user("Anna").id
+        record = mem.voice_learning(anna)
         assert record is not None and record.enabled
+        mem.update_voice_learning(anna, lambda r: dataclasses.replace(r, commands=3))
+    forget = ["voice", "forget", "--user", "Anna", "--memory", str(mem_dir)]
+    assert main(forget) == 0
+    assert "had no voice profile yet; deleted what it had learned" in capsys.readouterr().out
+    assert main(forget) == 0
+    assert "Anna has no voice profile" in capsys.readouterr().out
 
 
 def test_the_words_confirmed_are_compared_as_words() -> None:
