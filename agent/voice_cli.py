@@ -68,7 +68,9 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         "profile is made again from all of them: someone who never enrolled is heard better "
         "after a few days. On for everyone unless switched off here.",
     )
-    learning.add_argument("state", choices=("on", "off"), help="on or off")
+    learning.add_argument(
+        "state", type=str.lower, choices=("on", "off"), metavar="on|off", help="on or off"
+    )
     learning.set_defaults(func=_learning)
 
 
@@ -90,10 +92,10 @@ def _name(args: argparse.Namespace) -> str:
     return name
 
 
-def _known_user(mem, name: str, add: bool = False):
+def _known_user(mem, name: str, add: bool = False, can_add: bool = True):
     """The memory's user `name`, or None when they are not there and may be added (`add`:
     the caller adds them with what it stores); PgaError listing who is known otherwise (a
-    typo must not make a new person)."""
+    typo must not make a new person; `can_add`: the command has an --add-user to offer)."""
     from memory import UnknownRecordError
     from skills.errors import PgaError
 
@@ -103,9 +105,9 @@ def _known_user(mem, name: str, add: bool = False):
         if add:
             return None
         known = ", ".join(u.name for u in mem.list_users()) or "nobody yet"
+        how = ", or pass --add-user to add them" if can_add else ""
         raise PgaError(
-            f"{name} is not in this memory (it knows: {known}); check the spelling, or pass "
-            "--add-user to add them"
+            f"{name} is not in this memory (it knows: {known}); check the spelling{how}"
         ) from None
 
 
@@ -304,11 +306,11 @@ def _status(args: argparse.Namespace) -> int:
             line = f"{who}: {made}{state}"
         else:
             line = f"{who}: no profile yet"
+        if r is not None and r.commands:
+            n = f"{r.commands} command{'s' if r.commands != 1 else ''}"
+            line += f"; learned from {n}" + (" since the enrolment" if r.from_enrolment else "")
         if r is not None and not r.enabled:
-            line += "; not learning from use (`pga voice learning --user NAME on`)"
-        elif r is not None and r.commands:
-            line += f"; learned from {r.commands} commands since"
-            line += " the enrolment" if r.from_enrolment else " it started"
+            line += f"; not learning from use now (`pga voice learning --user {who} on`)"
         print(line)
     return 0
 
@@ -318,7 +320,7 @@ def _learning(args: argparse.Namespace) -> int:
 
     name, on = _name(args), args.state == "on"
     with _open(args) as mem:
-        user = _known_user(mem, name)
+        user = _known_user(mem, name, can_add=False)
         assert user is not None
         changed = set_learning(mem, user.id, on)
     if on:
@@ -346,8 +348,8 @@ def _forget(args: argparse.Namespace) -> int:
     if had:
         print(f"Deleted {user.name}'s voice profile and what it learned from their commands.")
     elif gone:
-        print(f"{user.name} had no voice profile yet; deleted what it had learned from their "
-              "commands.")  # fmt: skip
+        print(f"{user.name} had no voice profile yet; deleted what had been learned from "
+              f"{user.name}'s commands towards one.")  # fmt: skip
     else:
         print(f"{user.name} has no voice profile")
     return 0

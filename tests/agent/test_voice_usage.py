@@ -147,7 +147,7 @@ def test_commands_make_a_profile_that_fits_the_voice_better(
     assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
     line = capsys.readouterr().out.strip()
     assert f"from use ({usage.FIRST_SOLVE} commands)" in line, line
-    assert f"learned from {usage.FIRST_SOLVE + 1} commands since it started" in line
+    assert f"; learned from {usage.FIRST_SOLVE + 1} commands" in line
 
 
 @needs_espeak
@@ -376,11 +376,15 @@ def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, ca
     assert main([*base, "--user", "Anna", "off"]) == 0
     assert "Already not learning" in capsys.readouterr().out
     assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
-    assert "Anna: no profile yet; not learning from use" in capsys.readouterr().out
+    assert "Anna: no profile yet; not learning from use now" in capsys.readouterr().out
     assert main([*base, "--user", "Anna", "on"]) == 0
     assert "Learning Anna's voice" in capsys.readouterr().out
     assert main([*base, "--user", "Nobody", "on"]) == 2
-    assert "Nobody is not in this memory" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "Nobody is not in this memory" in err and "--add-user" not in err, "none to offer"
+    assert main([*base, "--user", "Anna", "OFF"]) == 0  # as people type it
+    assert "No longer learning" in capsys.readouterr().out
+    assert main([*base, "--user", "Anna", "on"]) == 0
     with pytest.raises(SystemExit) as refused:
         main([*base, "--user", "Anna", "maybe"])
     assert refused.value.code == 2
@@ -391,7 +395,7 @@ def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, ca
         mem.update_voice_learning(anna, lambda r: dataclasses.replace(r, commands=3))
     forget = ["voice", "forget", "--user", "Anna", "--memory", str(mem_dir)]
     assert main(forget) == 0
-    assert "had no voice profile yet; deleted what it had learned" in capsys.readouterr().out
+    assert "had no voice profile yet; deleted what had been learned" in capsys.readouterr().out
     assert main(forget) == 0
     assert "Anna has no voice profile" in capsys.readouterr().out
 
