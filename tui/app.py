@@ -391,7 +391,8 @@ class ChatApp(ChatWorkers):
         if self._missed_in_a_row == ENROL_HINT_AFTER and message.enrolled is False:
             who = message.speaker or "NAME"
             note += (f" If I often mishear you, `pga voice enrol --user {who}` teaches me your "
-                     "voice: you read 20 short sentences once.")  # fmt: skip
+                     "voice at once: you read 20 short sentences. (I also learn it, more "
+                     "slowly, from the commands I hear clearly.)")  # fmt: skip
         self.say_note(note)
 
     async def on_memory_loaded(self, message: MemoryLoaded) -> None:
