@@ -241,6 +241,8 @@ def learn_voices(
     push-to-talk command. The profile learns from what was heard, not from what was said; what
     was said is used only as the person would use it, to answer "Did you say …?" about an
     action heard unsurely (yes when it is right: then it is learned from, as the chat does).
+    Unlike the chat, an identifying command heard from a voice ("this is Kim") is learned from
+    too: there is no dialogue here whose speaker it would change (4 of the 150 commands said).
     ({voice: (its MLLR file, the one for denoised speech; None: none made)}, {voice: commands
     learned from}, {voice: of those, confirmed with yes}, {voice: the sentences it said});
     the memory is made in `folder`."""
