@@ -231,11 +231,15 @@ def enrol_voices(
 
 
 def learn_voices(
-    objects: list[Any], owners: list[str], folder: str, rng: np.random.Generator
+    objects: list[Any],
+    owners: list[str],
+    folder: str,
+    rng: np.random.Generator,
+    commands: int = USE_COMMANDS,
 ) -> tuple[
     dict[str, tuple[str | None, str | None]], dict[str, int], dict[str, int], dict[str, set[str]]
 ]:
-    """Each of `VOICES` as a person who never enrolled, after `USE_COMMANDS` commands: each
+    """Each of `VOICES` as a person who never enrolled, after `commands` commands: each
     heard (a stream, as in `_decode_rows`) with the profile the memory holds for them then,
     and learned from with `agent.voice.usage.learn_from`, as `pga chat --voice` does after a
     push-to-talk command. The profile learns from what was heard, not from what was said; what
@@ -256,7 +260,7 @@ def learn_voices(
 
     cfg = RecognizerConfig(fallback_lm=False)
     recs: dict[tuple[str | None, str | None], Any] = {}
-    cases = make_cases(USE_COMMANDS * len(VOICES) * 4, objects, owners, USE_SEED)
+    cases = make_cases(commands * len(VOICES) * 4, objects, owners, USE_SEED)
     profiles: dict[str, tuple[str | None, str | None]] = {}
     learned: dict[str, int] = {}
     confirmed: dict[str, int] = {}
@@ -265,7 +269,7 @@ def learn_voices(
         for i, voice in enumerate(VOICES):
             user = mem.ensure_user(f"Voice {i + 1}")
             learned[voice] = confirmed[voice] = 0
-            mine = [c for c in cases if c.voice == voice][:USE_COMMANDS]
+            mine = [c for c in cases if c.voice == voice][:commands]
             spoken[voice] = {c.text for c in mine}
             for j, case in enumerate(mine):
                 plain, noisy = (mem.voice_profile_path(user.id, d) for d in (False, True))
@@ -588,7 +592,13 @@ def main(argv: Sequence[str]) -> int:
     parser.add_argument(
         "--no-use", action="store_true", help="skip the rows of profiles grown from use"
     )
+    parser.add_argument(
+        "--use-commands", type=int, default=USE_COMMANDS, metavar="N",
+        help=f"commands each voice gives before the from-use rows (default {USE_COMMANDS})",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.use_commands < 1:
+        parser.error(f"--use-commands must be at least 1, not {args.use_commands}")
     if args.calibrate:
         return calibrate()
 
@@ -633,10 +643,10 @@ def main(argv: Sequence[str]) -> int:
         with tempfile.TemporaryDirectory(prefix="pga-use-") as tmp:
             t0 = time.perf_counter()
             grown, learned, confirmed, said = learn_voices(
-                objects, owners, tmp, np.random.default_rng(USE_SEED)
+                objects, owners, tmp, np.random.default_rng(USE_SEED), args.use_commands
             )
             metrics["use_s_per_voice"] = round((time.perf_counter() - t0) / len(VOICES), 2)
-            metrics["use_commands_per_voice"] = USE_COMMANDS
+            metrics["use_commands_per_voice"] = args.use_commands
             metrics["use_commands_learned_from"] = sum(learned.values())
             metrics["use_commands_confirmed_with_yes"] = sum(confirmed.values())
             metrics["use_profiles_made"] = sum(p[0] is not None for p in grown.values())
@@ -685,7 +695,7 @@ def main(argv: Sequence[str]) -> int:
         "with its voice profile: one transform for speech as it is, one for denoised speech "
         "(estimated on pink-noise copies of the enrolment; the benchmark's noise is white). "
         f"*_from_use*: the same utterances, each voice never enrolled but heard with the "
-        f"profile grown from {USE_COMMANDS} commands of its own (seed {USE_SEED}, every other "
+        f"profile grown from {args.use_commands} commands of its own (seed {USE_SEED}, every other "
         f"one at {SNR_DB:g} dB SNR), learned from as heard "
         "(`agent.voice.usage`: those trusted without asking, and actions asked about that the "
         "simulated person confirmed, saying yes only when what was heard meant what was said). "
