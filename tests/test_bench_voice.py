@@ -1,4 +1,5 @@
-"""`pga bench voice --calibrate`: the trust score's centre from held-out off-topic speech."""
+"""`pga bench voice --calibrate`: the trust score's centre from held-out off-topic speech; and
+the benchmark's options checked."""
 
 from __future__ import annotations
 
@@ -26,3 +27,12 @@ def test_unscored_off_topic_speech_counts_but_never_passes() -> None:
 
 def test_calibration_phrases_are_not_the_benchmarks() -> None:
     assert not set(CALIBRATION_OFF_TOPIC) & set(OUT_OF_GRAMMAR)
+
+
+def test_use_commands_must_be_at_least_one(capsys) -> None:
+    from benchmarks.voice import main
+
+    with pytest.raises(SystemExit) as refused:
+        main(["--use-commands", "0"])
+    assert refused.value.code == 2
+    assert "--use-commands must be at least 1" in capsys.readouterr().err
