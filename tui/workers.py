@@ -88,25 +88,25 @@ class ChatWorkers(App[int]):
         it was heard clearly and the speaker is still who it was ("this is Bob" is not Alex's
         voice), and from a command heard unsurely that this turn confirmed with "yes" to
         "Did you say …?"."""
-
-        def same(a: Any, b: Any) -> bool:
-            return str(a).lower().split() == str(b).lower().split()
-
         heard, self._heard = self._heard, None
         dialogue = getattr(self.service, "dialogue", None)
         take = getattr(dialogue, "take_heard_confirmed", None)
         words = take() if callable(take) else None
+        if heard is None and not self._awaiting_yes:
+            return  # nothing push-to-talk heard (typed turns): agent.voice stays unloaded
+        from agent.voice.usage import same_words
+
         notes = []
         if isinstance(words, str):
             for entry in self._awaiting_yes:
-                if same(words, entry[3].text):
+                if same_words(words, entry[3].text):
                     self._awaiting_yes = tuple(e for e in self._awaiting_yes if e is not entry)
                     ptt, memory, speaker, transcript = entry
                     notes.append(ptt.learn(memory, speaker, transcript, confirmed=True))
                     break
         if not unsure:
             self._awaiting_yes = ()
-        if heard is not None and same(heard[3].text, text):
+        if heard is not None and same_words(heard[3].text, text):
             ptt, memory, speaker, transcript = heard
             if speaker == getattr(dialogue, "speaker", None):
                 notes.append(ptt.learn(memory, speaker, transcript))  # never raises

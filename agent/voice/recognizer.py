@@ -330,7 +330,8 @@ class Recognizer:
         text = _hypothesis(dec)
         assert self.grammar is not None
         if text and self.grammar.accepts(text):
-            score, features = self._align(chunks, text, denoised)
+            speech = np.concatenate(chunks)
+            score, features = self._align(speech, text, denoised)
             if denoised:
                 centre = cfg.denoised_score_centre
             elif cfg.mllr is not None:
@@ -350,12 +351,12 @@ class Recognizer:
             return Transcript(text, confidence, True, cfg.min_confidence, score=score,
                               denoised=denoised, features=kept,
                               confirm_below=cfg.confirm_below,
-                              speech=np.concatenate(chunks))  # fmt: skip
+                              speech=speech)  # fmt: skip
         guess = self._general_lm(chunks) if cfg.fallback_lm else text
         return Transcript(guess, 0.0, False, cfg.min_confidence)
 
     def _align(
-        self, chunks: list[np.ndarray], text: str, denoised: bool = False
+        self, speech: np.ndarray, text: str, denoised: bool = False
     ) -> tuple[float | None, np.ndarray | None]:
         """`text` force-aligned to the audio: the mean acoustic log score per speech frame
         and the alignment's `agent.voice.trust.FEATURES` (None, None when it cannot be
@@ -365,7 +366,7 @@ class Recognizer:
         try:
             al.set_align_text(text)
             al.start_utt()
-            al.process_raw(np.concatenate(chunks).tobytes(), False, True)
+            al.process_raw(speech.tobytes(), False, True)
             al.end_utt()
             segments = [
                 Segment(seg.word, seg.end_frame - seg.start_frame + 1,
