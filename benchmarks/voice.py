@@ -14,7 +14,10 @@ A trusted action (fetch, teach, forget, rename, correct) under `RecognizerConfig
 is asked about first ("Did you say …?"): counted as right or wrong as above, and apart as
 *confirmed first*; *wrong act unconfirmed* is what is wrong, heard as such an action and done
 without asking (the arm moved or the memory changed wrongly).
-Latency: from the last chunk fed (the end of the endpointer's tail) to the final hypothesis.
+Latency: in real time (`RealTime`: chunks arrive every 30 ms and wait while the listener is
+busy), from the end of the endpointer's tail to the final hypothesis; the grammar search starts
+before it (`RecognizerConfig.search_ahead_s`), and what is left after the last chunk alone is
+`finish_ms_p90`.
 Speech outside the grammar ("play some music") is decoded too: the share rejected is reported.
 
 Then the same again with each voice enrolled (`enrol_voices`, as `pga voice enrol` does it) and
@@ -190,12 +193,46 @@ def recorded(audio: np.ndarray, noise_std: float, rng: np.random.Generator) -> n
     return x.astype(np.int16)
 
 
-def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generator) -> list:
+class RealTime:
+    """Chunks as a microphone gives them, one every `frame_s`, for a listener that works on
+    them one at a time: each chunk waits until the listener is done with the ones before it.
+    Times the listener's work on each, so `lag()` — called when it hands over a transcript —
+    says how long after the last chunk's audio arrived that transcript would have been ready
+    (work done while the audio was still coming counts only where it fell behind)."""
+
+    def __init__(self, chunks: Sequence[np.ndarray], frame_s: float,
+                 clock: Any = time.perf_counter) -> None:  # fmt: skip
+        self._chunks, self._frame_s, self._clock = chunks, frame_s, clock
+        self._free = 0.0  # [s] when the listener would be done with the chunks so far
+        self._arrived = self._start = self._t0 = 0.0
+
+    def __iter__(self):
+        for i, chunk in enumerate(self._chunks):
+            self._arrived = (i + 1) * self._frame_s
+            self._start = max(self._free, self._arrived)
+            self._t0 = self._clock()
+            yield chunk
+            self._free = self._start + self._clock() - self._t0
+
+    def lag(self) -> float:
+        return self._start + self._clock() - self._t0 - self._arrived
+
+
+def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generator,
+           lags: list[float] | None = None) -> list:  # fmt: skip
+    """The transcripts of `audio` as the benchmark's microphone gives it, streamed through
+    the endpointer in 30 ms chunks; each one's real-time latency (`RealTime.lag`) appended
+    to `lags` if given."""
     from agent.voice import listen
 
     x = recorded(audio, noise_std, rng)
-    chunks = (x[i : i + 480] for i in range(0, len(x), 480))
-    return list(listen(chunks, rec))
+    clock = RealTime([x[i : i + 480] for i in range(0, len(x), 480)], 480 / 16000)
+    heard = []
+    for t in listen(clock, rec):
+        if lags is not None:
+            lags.append(clock.lag())
+        heard.append(t)
+    return heard
 
 
 def enrol_voices(
@@ -476,7 +513,8 @@ def _decode_rows(
         want = intent_key(case.text, objects, owners)
         for cond in ("clean", "noisy"):
             std = snr_noise_std(audio) if cond == "noisy" else 0.0
-            heard = stream(audio, rec, std, rng)
+            lags: list[float] = []
+            heard = stream(audio, rec, std, rng, lags)
             ok = [t for t in heard if t.ok]
             t = ok[0] if ok else (heard[0] if heard else None)
             got = intent_key(ok[0].text, objects, owners) if ok else None
@@ -499,6 +537,10 @@ def _decode_rows(
                     "confirm": confirm,
                     "segments": len(heard),
                     "decode_ms": round(1000 * t.decode_s, 2) if t else None,
+                    # in real time: from the end of the endpointer's tail to the transcript
+                    "latency_ms": (
+                        round(1000 * lags[[u is t for u in heard].index(True)], 2) if t else None
+                    ),
                 }
             )
     oog: list[dict[str, Any]] = []
@@ -568,10 +610,14 @@ def _metrics(rows: list[dict[str, Any]], oog: list[dict[str, Any]], suffix: str 
         metrics["accuracy_not_in_dictionary"] = round(
             sum(r["right"] for r in oov) / max(1, len(oov)), 4
         )
-        lat = [r["decode_ms"] for r in rows if r["decode_ms"] is not None]
+        lat = [r["latency_ms"] for r in rows if r["latency_ms"] is not None]
         metrics["decode_latency_ms_median"] = round(statistics.median(lat), 2)
         metrics["decode_latency_ms_p90"] = round(float(np.percentile(lat, 90)), 2)
         metrics["decode_latency_ms_max"] = round(max(lat), 2)
+        # the work left after the last chunk alone (what the latency was before the search
+        # started early: then all of it)
+        fin = [r["decode_ms"] for r in rows if r["decode_ms"] is not None]
+        metrics["finish_ms_p90"] = round(float(np.percentile(fin, 90)), 2)
     rejected = sum(not r["acted_on"] for r in oog) / len(oog)
     metrics[f"out_of_grammar_rejected{suffix}"] = round(rejected, 4)
     return metrics
@@ -686,8 +732,11 @@ def main(argv: Sequence[str]) -> int:
         'and an action (the agent asks "Did you say …?" before it acts; right or wrong); '
         "*wrong act unconfirmed* = trusted, wrong, heard as one of those actions and done "
         "without asking (a wrongly heard question only gets a wrong answer). "
-        "Latency: last chunk fed (the end of the endpointer's "
-        "450 ms quiet tail) -> final hypothesis; the utterance is decoded whole then. "
+        "Latency: in real time, from the end of the endpointer's 450 ms quiet tail (the last "
+        "chunk's audio arriving; chunks come every 30 ms and wait while the listener is busy) "
+        "to the final hypothesis; the grammar search starts when 300 ms of the tail are left "
+        "(`RecognizerConfig.search_ahead_s`), and the work left after the last chunk alone is "
+        "`finish_ms_p90`. "
         "Out-of-grammar: share of "
         f"{len(oog)} off-topic utterances not acted on. *_enrolled*: the same utterances with "
         "each voice enrolled first (`pga voice enrol`: the 20 prompts of "

@@ -1,5 +1,5 @@
-"""`pga bench voice --calibrate`: the trust score's centre from held-out off-topic speech; and
-the benchmark's options checked."""
+"""`pga bench voice --calibrate`: the trust score's centre from held-out off-topic speech; the
+real-time clock its latency is measured with; and the benchmark's options checked."""
 
 from __future__ import annotations
 
@@ -36,3 +36,26 @@ def test_use_commands_must_be_at_least_one(capsys) -> None:
         main(["--use-commands", "0"])
     assert refused.value.code == 2
     assert "--use-commands must be at least 1" in capsys.readouterr().err
+
+
+def test_latency_counts_work_done_while_audio_arrives_only_where_it_falls_behind() -> None:
+    from benchmarks.voice import RealTime
+
+    now = [0.0]
+    chunks = list(range(6))  # one every 0.1 s
+    work = {2: 0.25, 5: 0.05}  # [s] the listener's work on these chunks
+    clock = RealTime(chunks, 0.1, clock=lambda: now[0])
+    lags = []
+    for c in clock:
+        now[0] += work.get(c, 0.0)
+        if c == 5:  # the transcript comes out of the last chunk's work
+            lags.append(clock.lag())
+    # chunk 2 arrives at 0.3 and keeps the listener busy until 0.55; chunks 3 and 4 (0.4,
+    # 0.5) wait for it; chunk 5 arrives at 0.6, after it was done: only its own 0.05 counts
+    assert lags == [pytest.approx(0.05)]
+    now[0], clock = 0.0, RealTime(chunks, 0.1, clock=lambda: now[0])
+    for c in clock:
+        now[0] += {2: 0.45, 5: 0.05}.get(c, 0.0)  # busy until 0.75: chunk 5 waits 0.15
+        if c == 5:
+            lags.append(clock.lag())
+    assert lags[1] == pytest.approx(0.2)

@@ -1,5 +1,6 @@
-"""Push-to-talk for the chat: record from the microphone until the key is pressed again, then
-turn the audio into text with whatever `agent.voice` offers.
+"""Push-to-talk for the chat: record from the microphone until the key is pressed again, and
+turn the audio into text with whatever `agent.voice` offers — as it is recorded where it
+offers `hearing` (the search under way once the person pauses), else after.
 
 `agent.voice` is optional here: it is imported only when the person presses the talk key, and
 anything missing (the module, its recogniser, a microphone) becomes a `VoiceUnavailable` whose
@@ -10,8 +11,10 @@ from __future__ import annotations
 
 import inspect
 import logging
+import queue
 import tempfile
 import threading
+import time
 import wave
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -90,6 +93,45 @@ class PushToTalk:
             raise VoiceUnavailable(f"{NO_MICROPHONE} ({exc})") from None
         return np.concatenate(chunks) if chunks else np.zeros(0, dtype=np.int16)
 
+    def listen(
+        self,
+        stop: threading.Event,
+        objects: Sequence[Any] = (),
+        memory: Any = None,
+        speaker: str | None = None,
+        max_seconds: float = MAX_SECONDS,
+    ) -> tuple[str, bool]:
+        """Record until `stop` is set (or max_seconds) and hear it: as `hear` of the
+        recording, but heard while it is recorded when agent.voice offers `hearing`."""
+        start = getattr(self._voice, "hearing", None)
+        if start is None:
+            return self.hear(self.record(stop, max_seconds), objects, memory, speaker)
+        heard = start(**self._vocabulary_kwargs(start, objects, memory, speaker))
+        blocks: queue.Queue[np.ndarray] = queue.Queue()
+        try:
+            try:
+                with self._sd.InputStream(
+                    samplerate=SAMPLE_RATE,
+                    channels=1,
+                    dtype="int16",
+                    callback=lambda data, *_: blocks.put(data[:, 0].copy()),
+                ):
+                    deadline = time.monotonic() + max_seconds
+                    while not stop.is_set() and time.monotonic() < deadline:
+                        try:
+                            heard.feed(blocks.get(timeout=0.05))
+                        except queue.Empty:
+                            continue
+            except self._sd.PortAudioError as exc:
+                raise VoiceUnavailable(f"{NO_MICROPHONE} ({exc})") from None
+            while not blocks.empty():  # what the microphone gave before it was closed
+                heard.feed(blocks.get_nowait())
+            self._last = heard.finish()
+        except BaseException:
+            heard.cancel()
+            raise
+        return _heard_of(self._last)
+
     def transcribe(self, audio: np.ndarray, objects: Sequence[Any] = ()) -> str:
         """The words in `audio` ("" when the recogniser was not sure)."""
         return self.hear(audio, objects)[0]
@@ -117,15 +159,9 @@ class PushToTalk:
         voice = self._voice
         fn = getattr(voice, "transcribe", None)
         if fn is not None:
-            kwargs: dict[str, Any] = {}
+            kwargs = self._vocabulary_kwargs(fn, objects, memory, speaker)
             if _accepts(fn, "sample_rate"):
                 kwargs["sample_rate"] = SAMPLE_RATE
-            if memory is not None and _accepts(fn, "memory"):
-                kwargs["memory"] = memory  # the grammar from it, and the speaker's profile
-                if speaker and _accepts(fn, "speaker"):
-                    kwargs["speaker"] = speaker
-            elif objects and _accepts(fn, "objects"):
-                kwargs["objects"] = list(objects)
             self._last = fn(audio, **kwargs)
             return _heard_of(self._last)
         with tempfile.TemporaryDirectory(prefix="pga-talk-") as tmp:
@@ -136,6 +172,21 @@ class PushToTalk:
                 w.setframerate(SAMPLE_RATE)
                 w.writeframes(audio.astype(np.int16).tobytes())
             return _heard_of(voice.transcribe_wav(str(path)))
+
+    @staticmethod
+    def _vocabulary_kwargs(
+        fn: Callable[..., Any], objects: Sequence[Any], memory: Any, speaker: str | None
+    ) -> dict[str, Any]:
+        """What `fn` takes of the grammar's sources: the memory (and the speaker, for their
+        voice profile), or else the known objects."""
+        kwargs: dict[str, Any] = {}
+        if memory is not None and _accepts(fn, "memory"):
+            kwargs["memory"] = memory  # the grammar from it, and the speaker's profile
+            if speaker and _accepts(fn, "speaker"):
+                kwargs["speaker"] = speaker
+        elif objects and _accepts(fn, "objects"):
+            kwargs["objects"] = list(objects)
+        return kwargs
 
     def take_heard(self) -> Any:
         """The transcript the last `hear` got (once; None when there is none): its speaker's

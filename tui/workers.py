@@ -170,12 +170,11 @@ class ChatWorkers(App[int]):
         try:
             ptt = PushToTalk.open()
             self.post_message(Notice("Listening… press **Ctrl+T** again when you're done."))
-            audio = ptt.record(stop)
             agent = self.service.agent
             objects = agent.known_objects() if agent is not None else []
             memory = getattr(agent, "memory", None)
             speaker = getattr(getattr(self.service, "dialogue", None), "speaker", None)
-            text, unsure = ptt.hear(audio, objects, memory, speaker)
+            text, unsure = ptt.listen(stop, objects, memory, speaker)  # heard as recorded
             self._keep_heard(ptt, memory, speaker)  # learned from after its turn
             self.post_message(Heard(text, unsure, speaker, ptt.enrolled(memory, speaker)))
         except VoiceUnavailable as exc:

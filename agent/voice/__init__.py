@@ -5,6 +5,8 @@
     rec.transcribe(samples)                       # Transcript(text, confidence, in_grammar)
     transcribe_wav("get_my_wallet.wav", memory=mem)
     for t in listen(pcm_chunks(raw_bytes), rec): ...   # endpointed stream
+    h = hearing(memory=mem, speaker="Alex")       # push-to-talk: feed() while recording,
+    h.feed(block); ...; h.finish()                # finish() when the person is done
     speak("I've put your wallet on the table.")   # nothing (False) without an audio device
 
 A transcript that is not `ok` (outside the grammar, or unclear) must not be acted on: say
@@ -29,6 +31,7 @@ from agent.voice.endpoint import Endpointer, segments
 from agent.voice.grammar import COMMAND_FORMS, Grammar, Vocabulary, build_grammar
 from agent.voice.listen import (
     NO_MICROPHONE,
+    Hearing,
     NoMicrophone,
     listen,
     listen_microphone,
@@ -47,6 +50,7 @@ __all__ = [
     "EndpointConfig",
     "Endpointer",
     "Grammar",
+    "Hearing",
     "NoMicrophone",
     "Recognizer",
     "RecognizerConfig",
@@ -56,6 +60,7 @@ __all__ = [
     "Vocabulary",
     "build_grammar",
     "default_recognizer",
+    "hearing",
     "learn_from_use",
     "listen",
     "listen_microphone",
@@ -171,6 +176,18 @@ def transcribe(
     `memory`, when they have one)."""
     rec = default_recognizer(objects, owners, memory, speaker)
     return rec.transcribe(audio, sample_rate)
+
+
+def hearing(
+    objects: Sequence[Any] | None = None,
+    owners: Sequence[str] | None = None,
+    memory: Any = None,
+    speaker: str | None = None,
+) -> Hearing:
+    """A recording to be heard as it is made, with the shared recogniser (as `transcribe`:
+    `speaker`'s voice profile in `memory`, when they have one): `feed` it the microphone's
+    audio at SAMPLE_RATE, then `finish()` for the transcript `transcribe` would give."""
+    return Hearing(default_recognizer(objects, owners, memory, speaker))
 
 
 def transcribe_wav(

@@ -37,22 +37,79 @@ def snr_db(audio: np.ndarray, frame: int = 400) -> float:
     return 10.0 * np.log10(max(speech - noise, 1e-3) / noise)
 
 
-def suppress_noise(audio: np.ndarray, over: float = 1.5, floor: float = 0.2) -> np.ndarray:
-    """Spectral subtraction of steady noise: the noise spectrum is the mean of the quietest
-    fifth of the frames (the pre-roll and tail), subtracted `over` times from each frame's
-    power spectrum, never below `floor` of it (so the speech keeps its shape)."""
-    from scipy.signal import istft, stft
+_NPERSEG, _NOVERLAP = 400, 240  # the subtraction's STFT: 25 ms frames every 10 ms
+_HOP = _NPERSEG - _NOVERLAP
+
+
+def noise_spectrum(audio: np.ndarray) -> np.ndarray | None:
+    """The steady noise under an utterance: the mean power spectrum of the quietest fifth of
+    its frames (the pre-roll and tail); None for a clip too short to tell."""
+    from scipy.signal import stft
 
     x = np.asarray(audio, dtype=np.float64).reshape(-1)
     if len(x) < 2000:
-        return np.asarray(audio, dtype=np.int16)
-    _, _, z = stft(x, fs=SAMPLE_RATE, nperseg=400, noverlap=240)
+        return None
+    _, _, z = stft(x, fs=SAMPLE_RATE, nperseg=_NPERSEG, noverlap=_NOVERLAP)
     power = np.abs(z) ** 2
     energy = power.sum(axis=0)
-    noise = power[:, energy <= np.percentile(energy, 20)].mean(axis=1, keepdims=True)
+    return np.asarray(power[:, energy <= np.percentile(energy, 20)].mean(axis=1, keepdims=True))
+
+
+def suppress_noise(
+    audio: np.ndarray, over: float = 1.5, floor: float = 0.2, noise: np.ndarray | None = None
+) -> np.ndarray:
+    """Spectral subtraction of steady noise: the noise spectrum (`noise_spectrum` of the clip
+    itself unless given) is subtracted `over` times from each frame's power spectrum, never
+    below `floor` of it (so the speech keeps its shape)."""
+    from scipy.signal import istft, stft
+
+    x = np.asarray(audio, dtype=np.float64).reshape(-1)
+    if noise is None:
+        noise = noise_spectrum(x)
+    if noise is None or not len(x):  # too short to tell the noise from the speech
+        return np.asarray(audio, dtype=np.int16)
+    n = len(x)
+    if n < _NPERSEG:  # shorter than a frame: padded with silence, as the transform pads ends
+        x = np.concatenate([x, np.zeros(_NPERSEG - n)])
+    _, _, z = stft(x, fs=SAMPLE_RATE, nperseg=_NPERSEG, noverlap=_NOVERLAP)
+    power = np.abs(z) ** 2
     gain = np.maximum(1.0 - over * noise / np.maximum(power, 1e-12), floor)
-    _, y = istft(np.sqrt(gain) * z, fs=SAMPLE_RATE, nperseg=400, noverlap=240)
-    return np.clip(np.round(y[: len(x)]), -32768, 32767).astype(np.int16)
+    _, y = istft(np.sqrt(gain) * z, fs=SAMPLE_RATE, nperseg=_NPERSEG, noverlap=_NOVERLAP)
+    return np.clip(np.round(y[:n]), -32768, 32767).astype(np.int16)
+
+
+class NoiseSuppressor:
+    """`suppress_noise` with a fixed noise spectrum over audio that arrives in pieces.
+
+    `push(audio)` returns the samples now final: each output sample depends only on the STFT
+    frames around it, so all but the last frame's worth are what `suppress_noise` over the whole
+    would give; `flush()` returns the rest. Only the last few frames are transformed again on
+    each push.
+    """
+
+    def __init__(self, noise: np.ndarray, over: float, floor: float) -> None:
+        self._noise, self._over, self._floor = noise, over, floor
+        self._audio = np.zeros(0, dtype=np.int16)
+        self._done = 0  # samples returned so far
+
+    def push(self, audio: np.ndarray) -> np.ndarray:
+        self._audio = np.concatenate([self._audio, np.asarray(audio, dtype=np.int16).ravel()])
+        return self._upto(len(self._audio) - _NPERSEG)
+
+    def flush(self) -> np.ndarray:
+        return self._upto(len(self._audio))
+
+    def _upto(self, end: int) -> np.ndarray:
+        if end <= self._done:
+            return np.zeros(0, dtype=np.int16)
+        # restart the transform a whole number of hops back, a frame before what is not done:
+        # the samples after its first frame are those of the whole clip's transform
+        start = max(0, (self._done - _NPERSEG) // _HOP * _HOP)
+        skip = self._done - start if start else self._done
+        y = suppress_noise(self._audio[start:], self._over, self._floor, self._noise)
+        out = y[skip : end - start]
+        self._done = end
+        return out
 
 
 def resample(audio: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.ndarray:

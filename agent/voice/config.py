@@ -80,6 +80,15 @@ class RecognizerConfig:
     # voices dropped or swapped words (docs/voice.md, "Decoding", has the measurements).
     cmn: str = "batch"
     bestpath: bool = False
+    # The grammar search of an utterance starts before its end is known: once the endpointer's
+    # quiet tail (`EndpointConfig.hangover_s`, 450 ms) has this long [s] left to run, and goes
+    # on as the rest arrives, so most of the work is done while the person is quiet and the
+    # transcript follows the end of the tail quickly (`Utterance.feed(..., ends_in=...)`).
+    # The utterance's cepstral mean, SNR and noise spectrum are those of what came before that
+    # last part of the tail (a clip decoded whole is treated the same, so it is heard as its
+    # stream is); speech that goes on inside the tail starts the search again at its next
+    # pause. None: the whole utterance is searched after its end.
+    search_ahead_s: float | None = 0.3
     # Steady noise (a fan, the benchmark's white noise at 10 dB SNR) is subtracted from an
     # utterance whose SNR is below this [dB] (None: never); over-subtraction and gain floor of
     # agent.voice.audio.suppress_noise, chosen on held-out utterances (seed 7): at 10 dB SNR
@@ -135,6 +144,8 @@ class RecognizerConfig:
             raise ValueError("topn and denoised_topn must be at least 1")
         if not 0.0 < self.beam < 1.0:
             raise ValueError(f"beam must be in (0, 1), not {self.beam}")
+        if self.search_ahead_s is not None and self.search_ahead_s < 0:
+            raise ValueError(f"search_ahead_s must not be negative, not {self.search_ahead_s}")
         if self.cmn not in ("batch", "live", "none"):
             raise ValueError(f"cmn must be batch, live or none, not {self.cmn!r}")
 

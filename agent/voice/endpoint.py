@@ -29,6 +29,10 @@ class Step:
     started: bool = False
     ended: bool = False
     dropped: bool = False  # ended, but too short to be speech: discard the utterance
+    # in speech: samples still to come before the utterance ends if all of them are quiet (the
+    # rest of the hangover; 0 on the frame that ends it), so a recogniser can start on it
+    # early; None outside speech
+    ends_in: int | None = None
 
 
 class Endpointer:
@@ -48,6 +52,7 @@ class Endpointer:
         self._loud_run = 0
         self._quiet_run = 0
         self._speech_frames = 0
+        self._preroll_frames = 0
         self._in_speech = False
         self._pending = np.zeros(0, dtype=np.int16)
 
@@ -76,10 +81,10 @@ class Endpointer:
             if self._loud_run >= cfg.start_frames:
                 self._in_speech = True
                 self._quiet_run = 0
-                self._speech_frames = len(self._recent)
+                self._speech_frames = self._preroll_frames = len(self._recent)
                 audio = np.concatenate(list(self._recent))
                 self._recent.clear()
-                return Step(audio, started=True)
+                return Step(audio, started=True, ends_in=self._ends_in())
             return Step(None)
         # in speech: the floor is not updated from speech frames
         self._speech_frames += 1
@@ -89,9 +94,14 @@ class Endpointer:
         if self._quiet_run >= self._hangover or self._speech_frames >= self._max_frames:
             self._in_speech = False
             self._loud_run = 0
-            short = self._speech_frames - self._quiet_run < self._min_frames
-            return Step(frame, ended=True, dropped=short)
-        return Step(frame)
+            # the pre-roll is not speech: a knock with its pre-roll and tail is still short
+            short = self._speech_frames - self._preroll_frames - self._quiet_run < self._min_frames
+            return Step(frame, ended=True, dropped=short, ends_in=0)
+        return Step(frame, ends_in=self._ends_in())
+
+    def _ends_in(self) -> int:
+        frames = min(self._hangover - self._quiet_run, self._max_frames - self._speech_frames)
+        return frames * self.frame_samples
 
     def push(self, chunk: np.ndarray) -> Iterator[Step]:
         """Any number of samples; yields one Step per whole frame."""

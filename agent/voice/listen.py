@@ -1,8 +1,9 @@
 """Streams of audio -> transcripts: a raw PCM stream (tests, files, sockets) or the microphone.
 
 `listen(chunks, recognizer)` runs the endpointer over the chunks and decodes each utterance
-when it ends, whole (the `decode_s` of each transcript: from the last chunk fed to the final
-hypothesis).
+as it goes: the grammar search starts when the utterance may be over (its quiet tail has
+`RecognizerConfig.search_ahead_s` left to run) and the transcript comes when the tail is done
+(the `decode_s` of each transcript: from the last chunk fed to the final hypothesis).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def listen(
                 if step.started:
                     utt = recognizer.utterance()
                 if utt is not None and step.audio is not None:
-                    utt.feed(step.audio)
+                    utt.feed(step.audio, ends_in=step.ends_in)
                 if step.ended and utt is not None:
                     if step.dropped:
                         utt.cancel()
@@ -54,6 +55,72 @@ def listen(
             utt = None
     finally:
         if utt is not None:
+            utt.cancel()
+
+
+class Hearing:
+    """A recording heard while it is made (push-to-talk): `feed` the audio as the microphone
+    gives it, `finish()` when the person ends it. The transcript is the one
+    `Recognizer.transcribe` gives for the whole recording — the endpointer's utterances in it,
+    joined — but the grammar search is under way as soon as the person pauses, so little is
+    left to do when they end it. The recogniser is held from the first speech to `finish`
+    (or `cancel`)."""
+
+    def __init__(self, recognizer: Recognizer, config: EndpointConfig | None = None) -> None:
+        self._rec = recognizer
+        self._ep = Endpointer(config)
+        self._all: list[np.ndarray] = []  # everything (for a recording with no speech found)
+        self._kept: list[np.ndarray] = []  # the audio of the utterances found so far
+        self._current: list[np.ndarray] = []  # and of the one going on
+        self._utt: Utterance | None = None
+        self._open = True
+
+    def feed(self, chunk: np.ndarray) -> None:
+        """int16 mono samples at SAMPLE_RATE, any number."""
+        if not self._open:
+            raise RuntimeError("this recording is finished")
+        pcm = np.asarray(chunk, dtype=np.int16).reshape(-1)
+        self._all.append(pcm)
+        try:
+            for step in self._ep.push(pcm):
+                self._step(step)
+        except BaseException:
+            self.cancel()
+            raise
+
+    def _step(self, step: Any) -> None:
+        if step.started and self._utt is None:
+            self._utt = self._rec.utterance()
+        if step.audio is not None and self._utt is not None:
+            self._current.append(step.audio)
+            self._utt.feed(step.audio, ends_in=step.ends_in)
+        if step.ended:
+            if step.dropped:  # a click, not speech: what came before it is heard without it
+                if self._utt is not None:
+                    self._utt.cancel()
+                    self._utt = None
+                if self._kept:
+                    self._utt = self._rec.utterance()
+                    self._utt.feed(np.concatenate(self._kept))
+            else:
+                self._kept += self._current
+            self._current = []
+
+    def finish(self) -> Transcript:
+        if not self._open:
+            raise RuntimeError("this recording is finished")
+        self._open = False
+        if self._utt is not None:
+            utt, self._utt = self._utt, None
+            return utt.finish()
+        # no speech found: as `transcribe` hears such a recording (all of it, or nothing)
+        audio = np.concatenate(self._all) if self._all else np.zeros(0, dtype=np.int16)
+        return self._rec.transcribe(audio)
+
+    def cancel(self) -> None:
+        self._open = False
+        if self._utt is not None:
+            utt, self._utt = self._utt, None
             utt.cancel()
 
 

@@ -26,7 +26,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from agent.voice.audio import SAMPLE_RATE, resample, snr_db, suppress_noise
+from agent.voice.audio import (
+    SAMPLE_RATE,
+    NoiseSuppressor,
+    noise_spectrum,
+    resample,
+    snr_db,
+    suppress_noise,
+)
 from agent.voice.config import RecognizerConfig
 from agent.voice.grammar import Grammar, NamedObject, Vocabulary, build_grammar
 from agent.voice.names import TEACHABLE_NAMES
@@ -76,7 +83,10 @@ class Utterance:
 
     Holds the recogniser for itself until finished (or cancelled): use it as a context
     manager, or call `finish` / `cancel` in a `finally`. With `cmn="batch"` (the default) the
-    audio is decoded whole in `finish`; with `cmn="live"`, as it arrives.
+    grammar search starts once the utterance may be over — `feed(..., ends_in=...)` says when
+    the endpointer's quiet tail has `RecognizerConfig.search_ahead_s` or less to run — and goes
+    on as the tail arrives, so `finish` has little left to do; without such hints the audio is
+    decoded whole in `finish`. With `cmn="live"`, as it arrives.
     """
 
     def __init__(self, recognizer: Recognizer) -> None:
@@ -84,6 +94,8 @@ class Utterance:
         self._chunks: list[np.ndarray] = []
         self._open = True
         self._live = recognizer.config.cmn == "live"
+        self._ahead: _Ahead | None = None  # the search started before the end
+        self.restarts = 0  # searches started early and dropped because speech went on
         recognizer._lock.acquire()
         if self._live:
             try:
@@ -92,14 +104,33 @@ class Utterance:
                 recognizer._lock.release()
                 raise
 
-    def feed(self, audio: np.ndarray) -> None:
-        """int16 mono samples at SAMPLE_RATE."""
+    def feed(self, audio: np.ndarray, ends_in: int | None = None) -> None:
+        """int16 mono samples at SAMPLE_RATE; `ends_in`: how many more samples of quiet would
+        end the utterance (`agent.voice.endpoint.Step.ends_in`; None: not known)."""
         if not self._open:
             raise RuntimeError("this utterance is finished")
         pcm = np.ascontiguousarray(audio, dtype=np.int16)
         self._chunks.append(pcm)
+        rec = self._rec
         if self._live:
-            self._rec._decoder.process_raw(pcm.tobytes(), False, False)
+            rec._decoder.process_raw(pcm.tobytes(), False, False)
+            return
+        early = rec._ahead_samples
+        quiet = early is not None and ends_in is not None and ends_in <= early
+        if self._ahead is not None:
+            if quiet:
+                self._ahead.feed(pcm)
+            else:  # speech again: searched anew at the next pause
+                self._ahead.cancel()
+                self._ahead = None
+                self.restarts += 1
+        elif quiet:
+            self._ahead = _Ahead(rec, np.concatenate(self._chunks), recheck=True)
+
+    @property
+    def searching(self) -> bool:
+        """Whether the grammar search has started (before `finish`)."""
+        return self._ahead is not None or (self._live and self._open)
 
     def finish(self) -> Transcript:
         if not self._open:
@@ -110,6 +141,9 @@ class Utterance:
             if self._live:
                 rec._decoder.end_utt()
                 result = rec._result(rec._decoder, self._chunks)
+            elif self._ahead is not None:
+                ahead, self._ahead = self._ahead, None
+                result = rec._conclude(ahead)
             else:
                 result = rec._decode(self._chunks)
         finally:
@@ -121,7 +155,10 @@ class Utterance:
             try:
                 if self._live:
                     self._rec._decoder.end_utt()
+                elif self._ahead is not None:
+                    self._ahead.cancel()
             finally:
+                self._ahead = None
                 self._close()
 
     def _close(self) -> None:
@@ -133,6 +170,103 @@ class Utterance:
 
     def __exit__(self, *exc: object) -> None:
         self.cancel()
+
+
+_PIECE = 4800  # samples searched per call (0.3 s of audio, some 30 ms of work)
+
+
+class _Search:
+    """One grammar search fed as an utterance arrives: its decoder subtracts the cepstral mean
+    of the utterance's head (what had arrived when it started; `RecognizerConfig.cmn` "batch"),
+    and for denoised speech the audio first has the head's noise subtracted
+    (`agent.voice.audio.NoiseSuppressor`, the same as `suppress_noise` over the whole)."""
+
+    def __init__(
+        self,
+        rec: Recognizer,
+        dec,
+        head: np.ndarray,
+        noise: np.ndarray | None = None,
+        over: float = 0.0,
+        floor: float = 0.0,
+    ) -> None:
+        self.dec = dec
+        self._filter = None if noise is None else NoiseSuppressor(noise, over, floor)
+        self._given: list[np.ndarray] = []  # what the decoder was fed
+        if rec._mean is not None:
+            shown = head if noise is None else suppress_noise(head, over, floor, noise)
+            dec.set_cmn(rec._cepstral_mean(shown))
+        dec.start_utt()
+        self._running = True
+        try:
+            self.feed(head)
+        except BaseException:
+            self.cancel()
+            raise
+
+    def feed(self, pcm: np.ndarray) -> None:
+        self._give(pcm if self._filter is None else self._filter.push(pcm))
+
+    def _give(self, pcm: np.ndarray) -> None:
+        if len(pcm):
+            pcm = np.ascontiguousarray(pcm, dtype=np.int16)
+            self._given.append(pcm)
+            # in pieces: the bindings hold the interpreter lock while they search, and a
+            # microphone's callback needs it (a head of seconds is searched at once)
+            for i in range(0, len(pcm), _PIECE):
+                self.dec.process_raw(pcm[i : i + _PIECE].tobytes(), False, False)
+
+    def finish(self) -> np.ndarray:
+        """Ends the search (its hypothesis is the decoder's); the audio it searched."""
+        if self._filter is not None:
+            self._give(self._filter.flush())
+        self._running = False
+        self.dec.end_utt()
+        return np.concatenate(self._given) if self._given else np.zeros(0, dtype=np.int16)
+
+    def cancel(self) -> None:
+        if self._running:
+            self._running = False
+            self.dec.end_utt()
+
+
+class _Ahead:
+    """The searches of one utterance, started on its head: the grammar search of the speech as
+    it is, or of the denoised speech when the head's SNR is low (and then, with `recheck`, the
+    second search with stronger subtraction as well, `RecognizerConfig.recheck_over`)."""
+
+    def __init__(self, rec: Recognizer, head: np.ndarray, recheck: bool) -> None:
+        cfg = rec.config
+        self.head = head
+        self.rest: list[np.ndarray] = []
+        self.noise = rec._noise_of(head)
+        self.denoised = self.noise is not None
+        self.recheck: _Search | None = None
+        if self.noise is None:
+            self.main = _Search(rec, rec._decoder, head)
+            return
+        self.main = _Search(rec, rec._denoised_decoder, head, self.noise,
+                            cfg.denoise_over, cfg.denoise_floor)  # fmt: skip
+        if recheck and cfg.recheck_over is not None:
+            try:
+                self.recheck = _Search(rec, rec._recheck_decoder, head, self.noise,
+                                       cfg.recheck_over, cfg.recheck_floor)  # fmt: skip
+            except BaseException:
+                self.main.cancel()
+                raise
+
+    def feed(self, pcm: np.ndarray) -> None:
+        self.rest.append(pcm)
+        self.main.feed(pcm)
+        if self.recheck is not None:
+            self.recheck.feed(pcm)
+
+    def cancel(self) -> None:
+        try:
+            self.main.cancel()
+        finally:
+            if self.recheck is not None:
+                self.recheck.cancel()
 
 
 NO_SPEECH_RANGE_DB = 6.0  # a clip whose 30 ms loudness varies less than this holds no speech
@@ -186,12 +320,16 @@ class Recognizer:
         set_loglevel("FATAL")
         self.config = cfg = config or RecognizerConfig()
 
+        # "batch": each utterance's own cepstral mean, set on the search before it starts
+        # (`_cepstral_mean`), so the search can run as the audio arrives (`_Search`)
+        search_cmn = "live" if cfg.cmn == "batch" else cfg.cmn
+
         def search(topn: int, mllr: str | None):
             return Decoder(
                 samprate=SAMPLE_RATE,
                 lm=None,
                 dither=cfg.dither,
-                cmn=cfg.cmn,
+                cmn=search_cmn,
                 bestpath=cfg.bestpath,
                 beam=cfg.beam,
                 pbeam=cfg.beam,
@@ -224,10 +362,24 @@ class Recognizer:
             self._denoised_decoder = self._decoder
         else:
             self._denoised_decoder = search(cfg.denoised_topn, cfg.denoised_mllr)
+        # the second search of denoised speech runs beside the first when both start early
+        self._recheck_decoder = self._denoised_decoder
+        if cfg.recheck_over is not None and cfg.search_ahead_s is not None:
+            self._recheck_decoder = search(cfg.denoised_topn, cfg.denoised_mllr)
         if cfg.denoised_mllr == cfg.mllr:
             self._denoised_aligner = self._aligner
         else:
             self._denoised_aligner = aligner(cfg.denoised_mllr)
+        # the cepstral mean of a stretch of audio: features only (every 1000th frame scored)
+        self._mean = None
+        if cfg.cmn == "batch":
+            self._mean = Decoder(samprate=SAMPLE_RATE, lm=None, dither=cfg.dither, cmn="batch",
+                                 ds=1000, topn=1, loglevel="FATAL")  # fmt: skip
+            self._mean.add_jsgf_string("mean", "#JSGF V1.0;\ngrammar mean;\npublic <s> = yes;\n")
+            self._mean.activate_search("mean")
+        self._ahead_samples = (
+            None if cfg.search_ahead_s is None else round(cfg.search_ahead_s * SAMPLE_RATE)
+        )
         self._lm: object | None = None  # the general-LM decoder, made on first need
         self._lock = threading.RLock()
         self._added: dict[str, str] = {}  # words given pronunciations at run time
@@ -246,7 +398,8 @@ class Recognizer:
             return False
         grammar = build_grammar(vocabulary, self.config.slot_weight)
         with self._lock:
-            searches = list({id(d): d for d in (self._decoder, self._denoised_decoder)}.values())
+            searches = list({id(d): d for d in (self._decoder, self._denoised_decoder,
+                                                 self._recheck_decoder)}.values())  # fmt: skip
             aligners = list({id(d): d for d in (self._aligner, self._denoised_aligner)}.values())
             new = pronounce(sorted(grammar.words), self._decoder.lookup_word)
             for dec in [*searches, *aligners]:
@@ -268,12 +421,32 @@ class Recognizer:
 
     def denoised(self, pcm: np.ndarray) -> tuple[np.ndarray, bool]:
         """The utterance with steady noise suppressed when its SNR is below
-        `config.denoise_below_db` (clean speech is left alone: subtraction would dent it),
-        and whether it was."""
+        `config.denoise_below_db`, and whether it was (judged on the whole of it; a search
+        judges on its head, `_noise_of`)."""
+        noise = self._noise_of(pcm)
+        if noise is None:
+            return pcm, False
+        return suppress_noise(pcm, self.config.denoise_over, self.config.denoise_floor, noise), True
+
+    def _noise_of(self, pcm: np.ndarray) -> np.ndarray | None:
+        """The noise spectrum to subtract from an utterance whose head is `pcm`: when its SNR
+        is below `config.denoise_below_db` (clean speech is left alone: subtraction would dent
+        it); None when it is left as it is."""
         cfg = self.config
         if cfg.denoise_below_db is None or snr_db(pcm) >= cfg.denoise_below_db:
-            return pcm, False
-        return suppress_noise(pcm, cfg.denoise_over, cfg.denoise_floor), True
+            return None
+        return noise_spectrum(pcm)
+
+    def _cepstral_mean(self, pcm: np.ndarray) -> str:
+        """The cepstral mean of `pcm` as pocketsphinx's batch normalisation computes it."""
+        mean = self._mean
+        assert mean is not None
+        mean.start_utt()
+        try:
+            mean.process_raw(np.ascontiguousarray(pcm, dtype=np.int16).tobytes(), True, True)
+            return str(mean.get_cmn(False))
+        finally:
+            mean.end_utt()
 
     @property
     def added_words(self) -> dict[str, str]:
@@ -298,31 +471,55 @@ class Recognizer:
         return utt.finish()
 
     def _decode(self, chunks: list[np.ndarray]) -> Transcript:
-        """Decode a whole utterance (batch mode; the caller holds the recogniser)."""
+        """Decode a whole utterance (the caller holds the recogniser): as if its search had
+        started `config.search_ahead_s` before its end, so a clip is heard as its stream is."""
         if not sum(len(c) for c in chunks):  # no audio at all (pocketsphinx fails on it)
             return Transcript("", 0.0, False, self.config.min_confidence)
         raw = np.concatenate(chunks)
-        pcm, denoised = self.denoised(raw)
-        dec = self._denoised_decoder if denoised else self._decoder
-        self._search(dec, pcm)
-        result = self._result(dec, [pcm], denoised)
-        cfg = self.config
-        if denoised and result.ok and cfg.recheck_over is not None:
-            # Decoded again with stronger subtraction: a command is heard the same, speech
-            # forced into the grammar often not (docs/voice.md, "Trust"). Only what would be
-            # acted on: the recheck can take trust away, never give it.
-            self._search(dec, suppress_noise(raw, cfg.recheck_over, cfg.recheck_floor))
-            if _hypothesis(dec) != result.text:
-                result = replace(result, confidence=0.0, rechecked=False)
-            else:
-                result = replace(result, rechecked=True)
-        return result
+        cut = len(raw) - (self._ahead_samples or 0)
+        cut = max(cut, (len(raw) + 1) // 2)  # a short clip: its first half at least
+        ahead = _Ahead(self, raw[:cut], recheck=False)
+        try:
+            if cut < len(raw):
+                ahead.feed(raw[cut:])
+        except BaseException:
+            ahead.cancel()
+            raise
+        return self._conclude(ahead)
 
-    @staticmethod
-    def _search(dec, pcm: np.ndarray) -> None:
-        dec.start_utt()
-        dec.process_raw(pcm.tobytes(), False, True)
-        dec.end_utt()
+    def _conclude(self, ahead: _Ahead) -> Transcript:
+        """The transcript of an utterance whose searches have been fed all of it."""
+        cfg = self.config
+        try:
+            speech = ahead.main.finish()
+        except BaseException:
+            ahead.cancel()
+            raise
+        result = self._result(ahead.main.dec, [speech], ahead.denoised)
+        if not (ahead.denoised and cfg.recheck_over is not None):
+            return result
+        if not result.ok:
+            if ahead.recheck is not None:
+                ahead.recheck.cancel()
+            return result
+        # Decoded again with stronger subtraction: a command is heard the same, speech forced
+        # into the grammar often not (docs/voice.md, "Trust"). Only what would be acted on:
+        # the recheck can take trust away, never give it.
+        recheck = ahead.recheck
+        if recheck is None:  # not started early: now, over the same head and the rest
+            assert ahead.noise is not None
+            recheck = _Search(self, self._recheck_decoder, ahead.head, ahead.noise,
+                              cfg.recheck_over, cfg.recheck_floor)  # fmt: skip
+            try:
+                for pcm in ahead.rest:
+                    recheck.feed(pcm)
+            except BaseException:
+                recheck.cancel()
+                raise
+        recheck.finish()
+        if _hypothesis(recheck.dec) != result.text:
+            return replace(result, confidence=0.0, rechecked=False)
+        return replace(result, rechecked=True)
 
     def _result(self, dec, chunks: list[np.ndarray], denoised: bool = False) -> Transcript:
         """After `dec`'s end_utt: its hypothesis, scored and checked (lock held)."""

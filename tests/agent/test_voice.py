@@ -304,10 +304,20 @@ def test_a_denoised_sentence_is_trusted_only_when_heard_the_same_again(
     cfg = recognizer.config
     assert cfg.recheck_over is not None and cfg.recheck_over != cfg.denoise_over
 
-    def silent_second_pass(pcm, over=1.5, floor=0.2):  # the second decode hears nothing
-        return suppress_noise(pcm, over, floor) if over == cfg.denoise_over else 0 * pcm
+    class SilentSecondPass(R.NoiseSuppressor):  # the second decode hears nothing
+        def __init__(self, noise, over, floor) -> None:
+            super().__init__(noise, over, floor)
+            self.silent = over != cfg.denoise_over
 
-    monkeypatch.setattr(R, "suppress_noise", silent_second_pass)
+        def push(self, audio):
+            out = super().push(audio)
+            return 0 * out if self.silent else out
+
+        def flush(self):
+            out = super().flush()
+            return 0 * out if self.silent else out
+
+    monkeypatch.setattr(R, "NoiseSuppressor", SilentSecondPass)
     again = recognizer.transcribe(audio)
     assert again.in_grammar  # heard as a sentence of the grammar, but not the same twice
     assert again.rechecked is False and again.confidence == 0.0 and not again.ok

@@ -153,6 +153,49 @@ def test_push_to_talk_records_and_transcribes_with_what_agent_voice_offers(tmp_p
     )
 
 
+def test_push_to_talk_hears_while_it_records_when_agent_voice_offers_it() -> None:
+    from tui.voice import PushToTalk
+
+    sd = SimpleNamespace(InputStream=_FakeStream, PortAudioError=OSError)
+    events: list = []
+
+    class Hearing:
+        def feed(self, block) -> None:
+            events.append(("feed", len(block)))
+
+        def finish(self):
+            events.append("finish")
+            return SimpleNamespace(text=" get my keys ", ok=True, unsure=True)
+
+        def cancel(self) -> None:
+            events.append("cancel")
+
+    def hearing(memory=None, speaker=None):
+        events.append(("hearing", memory, speaker))
+        return Hearing()
+
+    ptt = PushToTalk(SimpleNamespace(hearing=hearing), sd)
+    stop = threading.Event()
+    stop.set()  # ended at once: the block the microphone gave is still heard
+    assert ptt.listen(stop, memory="the memory", speaker="Alex") == ("get my keys", True)
+    assert events == [("hearing", "the memory", "Alex"), ("feed", 1600), "finish"]
+    assert ptt.take_heard().text == " get my keys "  # for the voice profile to learn from
+
+    class Broken(Hearing):
+        def feed(self, block) -> None:
+            raise RuntimeError("decoder failed")
+
+    events.clear()
+    broken = PushToTalk(SimpleNamespace(hearing=lambda: Broken()), sd)
+    with pytest.raises(RuntimeError, match="decoder failed"):
+        broken.listen(stop)
+    assert events == ["cancel"]  # the recogniser is let go
+
+    heard: list = []  # without `hearing`: recorded first, then transcribed
+    older = PushToTalk(SimpleNamespace(transcribe=lambda a: heard.append(len(a)) or "hi"), sd)
+    assert older.listen(stop) == ("hi", False) and heard == [1600]
+
+
 def test_the_png_screenshot_draws_cells_and_half_blocks() -> None:
     from rich.segment import Segment
     from rich.style import Style
