@@ -334,15 +334,9 @@ def _learning(args: argparse.Namespace) -> int:
 
 
 def _forget(args: argparse.Namespace) -> int:
-    from memory import UnknownRecordError
-
     name = _name(args)
     with _open(args) as mem:
-        try:
-            user = mem.get_user(name)
-        except UnknownRecordError:
-            print(f"{name} is not in this memory, so has no voice profile")
-            return 0
+        user = _known_user(mem, name, can_add=False)  # a typo is refused, with who is known
         had = mem.voice_profile(user.id) is not None
         gone = mem.delete_voice_profile(user.id)
     if had:

@@ -81,7 +81,7 @@ __all__ = [
 log = logging.getLogger(__name__)
 _lock = threading.Lock()
 _recognizer: Recognizer | None = None
-MAX_RECOGNIZERS = 3  # one per voice profile in use (about 90 MB each), the latest kept
+MAX_RECOGNIZERS = 3  # one per voice profile in use (about 145 MB each), the latest kept
 _by_profile: dict[tuple[str | None, str | None], Recognizer] = {}
 _speaker: Speaker | None = None
 

@@ -23,6 +23,7 @@ import threading
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -193,7 +194,7 @@ class _Search:
         self.dec = dec
         self._filter = None if noise is None else NoiseSuppressor(noise, over, floor)
         self._given: list[np.ndarray] = []  # what the decoder was fed
-        if rec._mean is not None:
+        if rec._batch_mean:
             shown = head if noise is None else suppress_noise(head, over, floor, noise)
             dec.set_cmn(rec._cepstral_mean(shown))
         dec.start_utt()
@@ -295,6 +296,33 @@ def loudness_range_db(pcm: np.ndarray, frame: int = 480) -> float:
     return float(np.percentile(db, 95) - np.percentile(db, 10))
 
 
+_means: dict[bool, Any] = {}  # one features-only decoder per dither setting, for all
+_means_lock = threading.Lock()
+
+
+def cepstral_mean(pcm: np.ndarray, dither: bool = True) -> str:
+    """The cepstral mean of `pcm` (int16 at SAMPLE_RATE) as pocketsphinx's batch normalisation
+    computes it, in the form `Decoder.set_cmn` takes: from a decoder that computes the
+    features and scores one frame in 1000 (a few ms per second of audio), shared by every
+    recogniser (each would otherwise hold another copy of the acoustic model)."""
+    from pocketsphinx import Decoder
+
+    with _means_lock:
+        mean = _means.get(dither)
+        if mean is None:
+            mean = Decoder(samprate=SAMPLE_RATE, lm=None, dither=dither, cmn="batch", ds=1000,
+                           topn=1, loglevel="FATAL")  # fmt: skip
+            mean.add_jsgf_string("mean", "#JSGF V1.0;\ngrammar mean;\npublic <s> = yes;\n")
+            mean.activate_search("mean")
+            _means[dither] = mean
+        mean.start_utt()
+        try:
+            mean.process_raw(np.ascontiguousarray(pcm, dtype=np.int16).tobytes(), True, True)
+            return str(mean.get_cmn(False))
+        finally:
+            mean.end_utt()
+
+
 def _hypothesis(decoder) -> str:
     """The decoder's best hypothesis after end_utt, its words single-spaced ("" for none)."""
     hyp = decoder.hyp()
@@ -370,13 +398,7 @@ class Recognizer:
             self._denoised_aligner = self._aligner
         else:
             self._denoised_aligner = aligner(cfg.denoised_mllr)
-        # the cepstral mean of a stretch of audio: features only (every 1000th frame scored)
-        self._mean = None
-        if cfg.cmn == "batch":
-            self._mean = Decoder(samprate=SAMPLE_RATE, lm=None, dither=cfg.dither, cmn="batch",
-                                 ds=1000, topn=1, loglevel="FATAL")  # fmt: skip
-            self._mean.add_jsgf_string("mean", "#JSGF V1.0;\ngrammar mean;\npublic <s> = yes;\n")
-            self._mean.activate_search("mean")
+        self._batch_mean = cfg.cmn == "batch"  # `_cepstral_mean` set on each search
         self._ahead_samples = (
             None if cfg.search_ahead_s is None else round(cfg.search_ahead_s * SAMPLE_RATE)
         )
@@ -438,15 +460,7 @@ class Recognizer:
         return noise_spectrum(pcm)
 
     def _cepstral_mean(self, pcm: np.ndarray) -> str:
-        """The cepstral mean of `pcm` as pocketsphinx's batch normalisation computes it."""
-        mean = self._mean
-        assert mean is not None
-        mean.start_utt()
-        try:
-            mean.process_raw(np.ascontiguousarray(pcm, dtype=np.int16).tobytes(), True, True)
-            return str(mean.get_cmn(False))
-        finally:
-            mean.end_utt()
+        return cepstral_mean(pcm, self.config.dither)
 
     @property
     def added_words(self) -> dict[str, str]:
@@ -489,12 +503,15 @@ class Recognizer:
 
     def _conclude(self, ahead: _Ahead) -> Transcript:
         """The transcript of an utterance whose searches have been fed all of it."""
-        cfg = self.config
         try:
-            speech = ahead.main.finish()
+            return self._concluded(ahead)
         except BaseException:
-            ahead.cancel()
+            ahead.cancel()  # no search is left running on a decoder
             raise
+
+    def _concluded(self, ahead: _Ahead) -> Transcript:
+        cfg = self.config
+        speech = ahead.main.finish()
         result = self._result(ahead.main.dec, [speech], ahead.denoised)
         if not (ahead.denoised and cfg.recheck_over is not None):
             return result
@@ -508,14 +525,11 @@ class Recognizer:
         recheck = ahead.recheck
         if recheck is None:  # not started early: now, over the same head and the rest
             assert ahead.noise is not None
-            recheck = _Search(self, self._recheck_decoder, ahead.head, ahead.noise,
-                              cfg.recheck_over, cfg.recheck_floor)  # fmt: skip
-            try:
-                for pcm in ahead.rest:
-                    recheck.feed(pcm)
-            except BaseException:
-                recheck.cancel()
-                raise
+            over, floor = cfg.recheck_over, cfg.recheck_floor
+            recheck = _Search(self, self._recheck_decoder, ahead.head, ahead.noise, over, floor)
+            ahead.recheck = recheck
+            for pcm in ahead.rest:
+                recheck.feed(pcm)
         recheck.finish()
         if _hypothesis(recheck.dec) != result.text:
             return replace(result, confidence=0.0, rechecked=False)

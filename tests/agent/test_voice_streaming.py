@@ -231,3 +231,19 @@ def test_a_cancelled_recording_lets_the_recogniser_go(rec) -> None:
     other.join(timeout=60)
     assert not other.is_alive(), "the cancelled recording still holds the recogniser"
     assert heard[0].text == "get my sleeping pills"  # and it is heard as before
+
+
+@needs_espeak
+def test_a_failure_while_concluding_leaves_no_search_running(rec, monkeypatch) -> None:
+    rng = np.random.default_rng(3)
+    audio = add_noise(_said("where is sam's phone", seed=3), 10.0, rng)  # two searches ahead
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("the aligner failed")
+
+    monkeypatch.setattr(rec, "_result", broken)
+    with pytest.raises(RuntimeError, match="aligner failed"):
+        _streamed(rec, audio)
+    monkeypatch.undo()
+    streamed, early, _ = _streamed(rec, audio)  # a search left running could not start again
+    assert early and streamed.denoised and streamed.text == "where is sam's phone"

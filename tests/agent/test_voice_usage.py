@@ -398,6 +398,9 @@ def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, ca
     assert "had no voice profile yet; deleted what had been learned" in capsys.readouterr().out
     assert main(forget) == 0
     assert "Anna has no voice profile" in capsys.readouterr().out
+    assert main([*forget[:3], "Anan", *forget[4:]]) == 2  # a typo: refused, not "done"
+    err = capsys.readouterr().err
+    assert "Anan is not in this memory (it knows: " in err and "Anna" in err
 
 
 def test_the_words_confirmed_are_compared_as_words() -> None:
