@@ -106,8 +106,8 @@ class PushToTalk:
         start = getattr(self._voice, "hearing", None)
         if start is None:
             return self.hear(self.record(stop, max_seconds), objects, memory, speaker)
-        heard = start(**self._vocabulary_kwargs(start, objects, memory, speaker))
         blocks: queue.Queue[np.ndarray] = queue.Queue()
+        heard = None
         try:
             try:
                 with self._sd.InputStream(
@@ -117,6 +117,9 @@ class PushToTalk:
                     callback=lambda data, *_: blocks.put(data[:, 0].copy()),
                 ):
                     deadline = time.monotonic() + max_seconds
+                    # recording already: the recogniser (grammar, voice profile) may take a
+                    # second to load, and what is said meanwhile waits in `blocks`
+                    heard = start(**self._vocabulary_kwargs(start, objects, memory, speaker))
                     while not stop.is_set() and time.monotonic() < deadline:
                         try:
                             heard.feed(blocks.get(timeout=0.05))
@@ -128,7 +131,8 @@ class PushToTalk:
                 heard.feed(blocks.get_nowait())
             self._last = heard.finish()
         except BaseException:
-            heard.cancel()
+            if heard is not None:
+                heard.cancel()
             raise
         return _heard_of(self._last)
 

@@ -81,7 +81,8 @@ class Endpointer:
             if self._loud_run >= cfg.start_frames:
                 self._in_speech = True
                 self._quiet_run = 0
-                self._speech_frames = self._preroll_frames = len(self._recent)
+                self._speech_frames = len(self._recent)
+                self._preroll_frames = len(self._recent) - cfg.start_frames  # before the loud
                 audio = np.concatenate(list(self._recent))
                 self._recent.clear()
                 return Step(audio, started=True, ends_in=self._ends_in())

@@ -36,6 +36,7 @@ def listen(
 ) -> Iterator[Transcript]:
     """One Transcript per utterance found in `chunks` (int16 mono at SAMPLE_RATE)."""
     ep = Endpointer(config)
+    _check_ahead(recognizer, ep.config)
     utt: Utterance | None = None
     try:
         for chunk in chunks:
@@ -58,17 +59,30 @@ def listen(
             utt.cancel()
 
 
+def _check_ahead(recognizer: Recognizer, config: EndpointConfig) -> None:
+    """The search must start inside the quiet tail, not with the speech: its estimates come
+    from what came before."""
+    ahead = recognizer.config.search_ahead_s
+    if ahead is not None and ahead >= config.hangover_s:
+        raise ValueError(
+            f"search_ahead_s ({ahead} s) must be shorter than the endpointer's hangover_s "
+            f"({config.hangover_s} s)"
+        )
+
+
 class Hearing:
     """A recording heard while it is made (push-to-talk): `feed` the audio as the microphone
     gives it, `finish()` when the person ends it. The transcript is the one
     `Recognizer.transcribe` gives for the whole recording — the endpointer's utterances in it,
-    joined — but the grammar search is under way as soon as the person pauses, so little is
-    left to do when they end it. The recogniser is held from the first speech to `finish`
-    (or `cancel`)."""
+    joined (when the person ends it after the endpointer's quiet tail has run; ended inside
+    the tail, the search's estimates come from a little less of it) — but the grammar search
+    is under way as soon as the person pauses, so little is left to do when they end it. The
+    recogniser is held from the first speech to `finish` (or `cancel`)."""
 
     def __init__(self, recognizer: Recognizer, config: EndpointConfig | None = None) -> None:
         self._rec = recognizer
         self._ep = Endpointer(config)
+        _check_ahead(recognizer, self._ep.config)
         self._all: list[np.ndarray] = []  # everything (for a recording with no speech found)
         self._kept: list[np.ndarray] = []  # the audio of the utterances found so far
         self._current: list[np.ndarray] = []  # and of the one going on
@@ -99,9 +113,12 @@ class Hearing:
                 if self._utt is not None:
                     self._utt.cancel()
                     self._utt = None
-                if self._kept:
+                if self._kept:  # searched ahead again, as a clip of them would be
                     self._utt = self._rec.utterance()
-                    self._utt.feed(np.concatenate(self._kept))
+                    kept = np.concatenate(self._kept)
+                    tail = min(self._rec.ahead_samples or 0, len(kept) // 2)
+                    self._utt.feed(kept[: len(kept) - tail], ends_in=tail)
+                    self._utt.feed(kept[len(kept) - tail :], ends_in=0)
             else:
                 self._kept += self._current
             self._current = []

@@ -17,6 +17,7 @@ was heard, and marked not `ok`: the agent asks again rather than guessing.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import threading
@@ -96,7 +97,9 @@ class Utterance:
         self._open = True
         self._live = recognizer.config.cmn == "live"
         self._ahead: _Ahead | None = None  # the search started before the end
-        self.restarts = 0  # searches started early and dropped because speech went on
+        self._samples = 0  # fed so far
+        self._was_quiet = False  # the last feed was inside the tail's last part
+        self.restarts = 0  # searches started early and begun again on a longer head
         recognizer._lock.acquire()
         if self._live:
             try:
@@ -118,15 +121,23 @@ class Utterance:
             return
         early = rec._ahead_samples
         quiet = early is not None and ends_in is not None and ends_in <= early
-        if self._ahead is not None:
-            if quiet:
-                self._ahead.feed(pcm)
-            else:  # speech again: searched anew at the next pause
+        self._samples += len(pcm)
+        if quiet and not self._was_quiet and self._ahead is not None:
+            # A new pause after speech went on: the search goes on with the head it has,
+            # unless the utterance has since grown to RESTART_GROWTH times that head — then
+            # it starts again on all of it (so a long recording is searched at most about
+            # twice over, not once per pause).
+            if self._samples >= RESTART_GROWTH * len(self._ahead.head):
                 self._ahead.cancel()
                 self._ahead = None
                 self.restarts += 1
-        elif quiet:
+            else:
+                self._ahead.feed(pcm)
+        elif self._ahead is not None:
+            self._ahead.feed(pcm)
+        if quiet and self._ahead is None:
             self._ahead = _Ahead(rec, np.concatenate(self._chunks), recheck=True)
+        self._was_quiet = quiet
 
     @property
     def searching(self) -> bool:
@@ -174,6 +185,10 @@ class Utterance:
 
 
 _PIECE = 4800  # samples searched per call (0.3 s of audio, some 30 ms of work)
+# an utterance that goes on after its search started is searched again from the start at a
+# pause once it is this many times as long as the head the search had
+RESTART_GROWTH = 2.0
+_MIN_MEAN = 1600  # [samples] a head shorter than this (0.1 s) has no cepstral mean of its own
 
 
 class _Search:
@@ -194,9 +209,11 @@ class _Search:
         self.dec = dec
         self._filter = None if noise is None else NoiseSuppressor(noise, over, floor)
         self._given: list[np.ndarray] = []  # what the decoder was fed
-        if rec._batch_mean:
+        self._cmn: str | None = None
+        if rec._batch_mean and len(head) >= _MIN_MEAN:
             shown = head if noise is None else suppress_noise(head, over, floor, noise)
-            dec.set_cmn(rec._cepstral_mean(shown))
+            self._cmn = rec._cepstral_mean(shown)
+            dec.set_cmn(self._cmn)
         dec.start_utt()
         self._running = True
         try:
@@ -215,6 +232,10 @@ class _Search:
             # in pieces: the bindings hold the interpreter lock while they search, and a
             # microphone's callback needs it (a head of seconds is searched at once)
             for i in range(0, len(pcm), _PIECE):
+                if self._cmn is not None:
+                    # set again before each piece: the live normalisation would move its
+                    # mean once 300 frames had passed since it was set (cmn_live.c)
+                    self.dec.set_cmn(self._cmn)
                 self.dec.process_raw(pcm[i : i + _PIECE].tobytes(), False, False)
 
     def finish(self) -> np.ndarray:
@@ -297,7 +318,7 @@ def loudness_range_db(pcm: np.ndarray, frame: int = 480) -> float:
 
 
 _means: dict[bool, Any] = {}  # one features-only decoder per dither setting, for all
-_means_lock = threading.Lock()
+_means_lock = threading.RLock()
 
 
 def cepstral_mean(pcm: np.ndarray, dither: bool = True) -> str:
@@ -305,6 +326,17 @@ def cepstral_mean(pcm: np.ndarray, dither: bool = True) -> str:
     computes it, in the form `Decoder.set_cmn` takes: from a decoder that computes the
     features and scores one frame in 1000 (a few ms per second of audio), shared by every
     recogniser (each would otherwise hold another copy of the acoustic model)."""
+    with _means_lock:
+        mean = _mean_decoder(dither)
+        mean.start_utt()
+        try:
+            mean.process_raw(np.ascontiguousarray(pcm, dtype=np.int16).tobytes(), True, True)
+            return str(mean.get_cmn(False))
+        finally:
+            mean.end_utt()
+
+
+def _mean_decoder(dither: bool) -> Any:
     from pocketsphinx import Decoder
 
     with _means_lock:
@@ -315,12 +347,7 @@ def cepstral_mean(pcm: np.ndarray, dither: bool = True) -> str:
             mean.add_jsgf_string("mean", "#JSGF V1.0;\ngrammar mean;\npublic <s> = yes;\n")
             mean.activate_search("mean")
             _means[dither] = mean
-        mean.start_utt()
-        try:
-            mean.process_raw(np.ascontiguousarray(pcm, dtype=np.int16).tobytes(), True, True)
-            return str(mean.get_cmn(False))
-        finally:
-            mean.end_utt()
+        return mean
 
 
 def _hypothesis(decoder) -> str:
@@ -399,6 +426,8 @@ class Recognizer:
         else:
             self._denoised_aligner = aligner(cfg.denoised_mllr)
         self._batch_mean = cfg.cmn == "batch"  # `_cepstral_mean` set on each search
+        if self._batch_mean:
+            _mean_decoder(cfg.dither)  # loaded now, not inside the first utterance's tail
         self._ahead_samples = (
             None if cfg.search_ahead_s is None else round(cfg.search_ahead_s * SAMPLE_RATE)
         )
@@ -461,6 +490,11 @@ class Recognizer:
 
     def _cepstral_mean(self, pcm: np.ndarray) -> str:
         return cepstral_mean(pcm, self.config.dither)
+
+    @property
+    def ahead_samples(self) -> int | None:
+        """`config.search_ahead_s` in samples (None: no search ahead)."""
+        return self._ahead_samples
 
     @property
     def added_words(self) -> dict[str, str]:
@@ -574,9 +608,11 @@ class Recognizer:
         aligned). The FSG search's own segment scores are not used: without the lattice pass
         (`bestpath`) it gives none."""
         al = self._denoised_aligner if denoised else self._aligner
+        started = False
         try:
             al.set_align_text(text)
             al.start_utt()
+            started = True
             al.process_raw(speech.tobytes(), False, True)
             al.end_utt()
             segments = [
@@ -586,6 +622,9 @@ class Recognizer:
             ]  # fmt: skip
         except RuntimeError as exc:  # a word the aligner does not know, no path found
             log.debug("could not align %r: %s", text, exc)
+            if started:  # ended, ready for the next utterance (if it was not yet)
+                with contextlib.suppress(RuntimeError):
+                    al.end_utt()
             return None, None
         features = alignment_features(segments, self._phone_count)
         return (None, None) if features is None else (float(features[0]), features)

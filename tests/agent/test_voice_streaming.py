@@ -20,6 +20,7 @@ from agent.voice.audio import (
 )
 from agent.voice.config import EndpointConfig, RecognizerConfig
 from agent.voice.endpoint import Endpointer
+from agent.voice.recognizer import speech_span
 
 needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="no espeak-ng")
 
@@ -57,9 +58,12 @@ def test_noise_subtraction_on_a_stream_is_the_same_as_on_the_whole(block: int) -
 def test_noise_subtraction_of_a_clip_shorter_than_a_frame() -> None:
     x = _noisy_clip()
     noise = noise_spectrum(x)
-    s = NoiseSuppressor(noise, 1.5, 0.2)
+    assert noise is not None
+    s, whole = NoiseSuppressor(noise, 1.5, 0.2), NoiseSuppressor(noise, 1.5, 0.2)
     short = np.concatenate([s.push(x[:100]), s.push(x[100:300]), s.flush()])
-    assert np.array_equal(short, suppress_noise(x[:300], 1.5, 0.2, noise))
+    at_once = np.concatenate([whole.push(x[:300]), whole.flush()])
+    assert short.dtype == np.int16 and len(short) == 300 and np.array_equal(short, at_once)
+    assert not np.array_equal(short, x[:300])
     assert noise_spectrum(x[:1000]) is None  # too short to tell noise from speech
 
 
@@ -90,6 +94,18 @@ def test_search_ahead_must_not_be_negative() -> None:
         RecognizerConfig(search_ahead_s=-0.1)
 
 
+def test_search_ahead_must_start_inside_the_quiet_tail() -> None:
+    from types import SimpleNamespace
+
+    from agent.voice import Hearing, listen
+
+    late = SimpleNamespace(config=RecognizerConfig(search_ahead_s=0.45))  # the whole hangover
+    with pytest.raises(ValueError, match="shorter than the endpointer's hangover_s"):
+        list(listen([np.zeros(480, dtype=np.int16)], late))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="hangover_s"):
+        Hearing(late)  # type: ignore[arg-type]
+
+
 # -- the recogniser (espeak-ng speech) -------------------------------------------------------
 @pytest.fixture(scope="module")
 def rec():
@@ -105,9 +121,10 @@ def _said(text: str, seed: int = 0, speed: int = 150) -> np.ndarray:
     return pad(synthesize(text, "en-us", speed), 0.5, 1.0, level=2.0, rng=rng)
 
 
-def _streamed(rec, audio: np.ndarray):
+def _streamed(rec, audio: np.ndarray, info: dict | None = None):
     """Through the endpointer in 30 ms blocks, as `listen` does it: (the transcript, whether
-    the search had started before the end, how often it started again)."""
+    the search had started before the end, how often it started again); `info` gets whether
+    the recheck search had started too."""
     ep = Endpointer()
     utt = None
     for i in range(0, len(audio), 480):
@@ -118,6 +135,8 @@ def _streamed(rec, audio: np.ndarray):
                 utt.feed(step.audio, ends_in=step.ends_in)
             if step.ended and utt is not None:
                 early, restarts = utt.searching, utt.restarts
+                if info is not None:
+                    info["recheck"] = early and utt._ahead.recheck is not None
                 return utt.finish(), early, restarts
     raise AssertionError("the endpointer found no end")
 
@@ -138,26 +157,39 @@ def test_a_stream_is_searched_before_its_end_and_heard_as_the_clip_is(rec) -> No
 @needs_espeak
 def test_noisy_speech_is_denoised_and_rechecked_on_the_stream_too(rec) -> None:
     rng = np.random.default_rng(3)
-    audio = add_noise(_said("where is sam's phone", seed=3), 10.0, rng)
-    streamed, early, _ = _streamed(rec, audio)
+    audio = add_noise(_said("where are my sleeping pills", seed=3), 10.0, rng)
+    info: dict = {}
+    streamed, early, _ = _streamed(rec, audio, info)
     clip = rec.transcribe(audio)
-    assert early
+    assert early and info["recheck"], "both searches under way before the end"
     assert streamed.denoised and clip.denoised
-    assert streamed.text == clip.text == "where is sam's phone"
+    assert streamed.text == clip.text == "where are my sleeping pills"
     assert streamed.rechecked is True and clip.rechecked is True
 
 
-@needs_espeak
-def test_speech_that_goes_on_in_the_tail_is_searched_again(rec) -> None:
+def _with_a_pause(first: str, then: str, seed: int) -> np.ndarray:
+    """`first`, 300 ms of quiet (longer than the wait before the search, shorter than the
+    tail), then `then`."""
     from agent.voice import synthesize
 
-    rng = np.random.default_rng(5)
-    gap = rng.normal(0.0, 2.0, int(0.3 * SAMPLE_RATE))  # longer than the wait, not the tail
-    words = [np.trim_zeros(synthesize(w, "en-us", 150)) for w in ("where are my", "sleeping pills")]
+    rng = np.random.default_rng(seed)
+    gap = rng.normal(0.0, 2.0, int(0.3 * SAMPLE_RATE))
+    words = [np.trim_zeros(synthesize(w, "en-us", 150)) for w in (first, then)]
     said = np.concatenate([words[0], gap, words[1]]).astype(np.int16)
-    streamed, early, restarts = _streamed(rec, pad(said, 0.5, 1.0, 2.0, rng))
-    assert early and restarts >= 1
-    assert streamed.ok and streamed.text == "where are my sleeping pills"
+    return pad(said, 0.5, 1.0, 2.0, rng)
+
+
+@needs_espeak
+def test_speech_that_goes_on_in_the_tail_keeps_its_search_or_starts_it_again(rec) -> None:
+    # the search started at the pause goes on over the rest: the head it had is most of it
+    streamed, early, restarts = _streamed(rec, _with_a_pause("where are my sleeping", "pills", 5))
+    assert early and restarts == 0
+    assert streamed.in_grammar and streamed.text == "where are my sleeping pills"
+    # the utterance more than doubled after the first pause: searched again on all of it
+    long = _with_a_pause("where are", "my pills i take at night", 6)
+    streamed, early, restarts = _streamed(rec, long)
+    assert early and restarts == 1
+    assert streamed.in_grammar and streamed.text == "where are my pills i take at night"
 
 
 @needs_espeak
@@ -196,6 +228,7 @@ def test_a_knock_in_a_recording_is_left_out_and_silence_is_nothing(rec) -> None:
         hearing.feed(recording[i : i + 480])
     heard = hearing.finish()
     assert heard.ok and heard.text == "get my sleeping pills"
+    assert heard.speech is not None and len(heard.speech) == len(speech_span(audio))  # no knock
     assert rec.transcribe(recording).text == heard.text
 
     quiet = Hearing(rec)
@@ -204,15 +237,16 @@ def test_a_knock_in_a_recording_is_left_out_and_silence_is_nothing(rec) -> None:
     assert (nothing.ok, nothing.text) == (False, "")
 
 
-def test_a_knock_is_too_short_to_be_speech() -> None:
+@pytest.mark.parametrize(("ms", "kept"), [(120, False), (150, False), (250, True), (500, True)])
+def test_a_burst_is_speech_from_200_ms_on(ms: int, kept: bool) -> None:
+    """`EndpointConfig.min_speech_s` (200 ms) of loud frames, the pre-roll not counted: a
+    knock is dropped, a quick "no" is not."""
     from agent.voice.endpoint import segments
 
-    rng = np.random.default_rng(2)
-    x = rng.normal(0.0, 30.0, 3 * SAMPLE_RATE)
-    x[SAMPLE_RATE : SAMPLE_RATE + 1920] += 9000 * np.sin(np.arange(1920) * 0.9)  # 120 ms
-    assert list(segments([x.astype(np.int16)])) == []  # min_speech_s is 200 ms
-    x[SAMPLE_RATE : SAMPLE_RATE + 8000] += 9000 * np.sin(np.arange(8000) * 0.9)  # 500 ms
-    assert len(list(segments([x.astype(np.int16)]))) == 1
+    x = np.random.default_rng(2).normal(0.0, 30.0, 3 * SAMPLE_RATE)
+    n = ms * SAMPLE_RATE // 1000
+    x[SAMPLE_RATE : SAMPLE_RATE + n] += 9000 * np.sin(np.arange(n) * 0.9)
+    assert len(list(segments([x.astype(np.int16)]))) == int(kept)
 
 
 @needs_espeak
@@ -221,7 +255,11 @@ def test_a_cancelled_recording_lets_the_recogniser_go(rec) -> None:
 
     audio = _said("get my sleeping pills", seed=9)
     hearing = Hearing(rec)
-    hearing.feed(audio[: len(audio) // 2])  # inside the speech: the recogniser is held
+    for i in range(0, len(audio), 480):  # until the search is under way (inside the tail)
+        hearing.feed(audio[i : i + 480])
+        if hearing._utt is not None and hearing._utt.searching:
+            break
+    assert hearing._utt is not None and hearing._utt.searching
     hearing.cancel()
     import threading
 
@@ -236,7 +274,7 @@ def test_a_cancelled_recording_lets_the_recogniser_go(rec) -> None:
 @needs_espeak
 def test_a_failure_while_concluding_leaves_no_search_running(rec, monkeypatch) -> None:
     rng = np.random.default_rng(3)
-    audio = add_noise(_said("where is sam's phone", seed=3), 10.0, rng)  # two searches ahead
+    audio = add_noise(_said("where are my sleeping pills", seed=3), 10.0, rng)  # two searches
 
     def broken(*args, **kwargs):
         raise RuntimeError("the aligner failed")
@@ -246,4 +284,4 @@ def test_a_failure_while_concluding_leaves_no_search_running(rec, monkeypatch) -
         _streamed(rec, audio)
     monkeypatch.undo()
     streamed, early, _ = _streamed(rec, audio)  # a search left running could not start again
-    assert early and streamed.denoised and streamed.text == "where is sam's phone"
+    assert early and streamed.denoised and streamed.text == "where are my sleeping pills"

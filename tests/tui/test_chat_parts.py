@@ -5,6 +5,7 @@ push-to-talk with a fake recogniser and microphone."""
 from __future__ import annotations
 
 import threading
+import time
 import wave
 from types import SimpleNamespace
 
@@ -174,12 +175,39 @@ def test_push_to_talk_hears_while_it_records_when_agent_voice_offers_it() -> Non
         events.append(("hearing", memory, speaker))
         return Hearing()
 
-    ptt = PushToTalk(SimpleNamespace(hearing=hearing), sd)
+    class Talking:  # a microphone that gives three blocks, 20 ms apart, then the key
+        def __init__(self, callback, **_kw) -> None:
+            self.callback = callback
+
+        def __enter__(self):
+            events.append("recording")
+
+            def talk() -> None:
+                for n in (1600, 800, 480):
+                    time.sleep(0.02)
+                    self.callback(np.full((n, 1), 7, dtype=np.int16), n, None, None)
+                stop.set()
+
+            threading.Thread(target=talk).start()
+            return self
+
+        def __exit__(self, *exc) -> None:
+            pass
+
+    ptt = PushToTalk(SimpleNamespace(hearing=hearing), SimpleNamespace(
+        InputStream=Talking, PortAudioError=OSError))  # fmt: skip
     stop = threading.Event()
-    stop.set()  # ended at once: the block the microphone gave is still heard
     assert ptt.listen(stop, memory="the memory", speaker="Alex") == ("get my keys", True)
-    assert events == [("hearing", "the memory", "Alex"), ("feed", 1600), "finish"]
+    # recording before the recogniser loads; every block heard, in order
+    assert events[:2] == ["recording", ("hearing", "the memory", "Alex")]
+    assert events[2:] == [("feed", 1600), ("feed", 800), ("feed", 480), "finish"]
     assert ptt.take_heard().text == " get my keys "  # for the voice profile to learn from
+
+    events.clear()
+    stop.set()  # ended at once: the block the microphone gave is still heard
+    quick = PushToTalk(SimpleNamespace(hearing=hearing), sd)
+    assert quick.listen(stop, memory="the memory", speaker="Alex") == ("get my keys", True)
+    assert events == [("hearing", "the memory", "Alex"), ("feed", 1600), "finish"]
 
     class Broken(Hearing):
         def feed(self, block) -> None:
