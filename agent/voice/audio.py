@@ -105,9 +105,8 @@ class NoiseSuppressor:
         # restart the transform a whole number of hops back, a frame before what is not done:
         # the samples after its first frame are those of the whole clip's transform
         start = max(0, (self._done - _NPERSEG) // _HOP * _HOP)
-        skip = self._done - start if start else self._done
         y = suppress_noise(self._audio[start:], self._over, self._floor, self._noise)
-        out = y[skip : end - start]
+        out = y[self._done - start : end - start]
         self._done = end
         return out
 
