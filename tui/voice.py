@@ -82,16 +82,21 @@ class PushToTalk:
         """Mono int16 samples at SAMPLE_RATE from now until `stop` is set (or max_seconds)."""
         chunks: list[np.ndarray] = []
         try:
-            with self._sd.InputStream(
-                samplerate=SAMPLE_RATE,
-                channels=1,
-                dtype="int16",
-                callback=lambda data, *_: chunks.append(data[:, 0].copy()),
-            ):
+            with self._microphone(chunks.append):
                 stop.wait(timeout=max_seconds)
         except self._sd.PortAudioError as exc:
             raise VoiceUnavailable(f"{NO_MICROPHONE} ({exc})") from None
         return np.concatenate(chunks) if chunks else np.zeros(0, dtype=np.int16)
+
+    def _microphone(self, take: Callable[[np.ndarray], Any]) -> Any:
+        """The microphone's input stream (a context manager), giving `take` each block of
+        int16 samples at SAMPLE_RATE."""
+        return self._sd.InputStream(
+            samplerate=SAMPLE_RATE,
+            channels=1,
+            dtype="int16",
+            callback=lambda data, *_: take(data[:, 0].copy()),
+        )
 
     def listen(
         self,
@@ -110,12 +115,7 @@ class PushToTalk:
         heard = None
         try:
             try:
-                with self._sd.InputStream(
-                    samplerate=SAMPLE_RATE,
-                    channels=1,
-                    dtype="int16",
-                    callback=lambda data, *_: blocks.put(data[:, 0].copy()),
-                ):
+                with self._microphone(blocks.put):
                     deadline = time.monotonic() + max_seconds
                     # recording already: the recogniser (grammar, voice profile) may take a
                     # second to load, and what is said meanwhile waits in `blocks`
