@@ -17,7 +17,9 @@ without asking (the arm moved or the memory changed wrongly).
 Latency: in real time (`RealTime`: chunks arrive every 30 ms and wait while the listener is
 busy), from the end of the endpointer's tail to the final hypothesis; the grammar search starts
 before it (`RecognizerConfig.search_ahead_s`), and what is left after the last chunk alone is
-`finish_ms_p90`.
+`finish_ms_p90`. The `ptt_` metrics say the same utterances into push-to-talk
+(`push_to_talk`: `agent.voice.Hearing` as the chat uses it, the key pressed `PTT_AFTER_S`
+after the clip), timed from the key press.
 Speech outside the grammar ("play some music") is decoded too: the share rejected is reported.
 
 Then the same again with each voice enrolled (`enrol_voices`, as `pga voice enrol` does it) and
@@ -233,6 +235,55 @@ def stream(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generat
             lags.append(clock.lag())
         heard.append(t)
     return heard
+
+
+PTT_AFTER_S = 0.25  # [s] push-to-talk: the key is pressed this long after espeak's clip ends
+
+
+def push_to_talk(audio: np.ndarray, rec: Any, noise_std: float, rng: np.random.Generator
+                 ) -> tuple[Any, float]:  # fmt: skip
+    """`audio` said into push-to-talk as the chat hears it (`agent.voice.Hearing`, fed the
+    microphone's blocks as they come), the key pressed `PTT_AFTER_S` after the clip ends:
+    the transcript, and its real-time latency from the key press (`RealTime`)."""
+    from agent.voice import Hearing
+
+    x = recorded(audio, noise_std, rng)[: round((PAD_BEFORE_S + PTT_AFTER_S) * 16000) + len(audio)]
+    clock = RealTime([x[i : i + 480] for i in range(0, len(x), 480)], 480 / 16000)
+    hearing = Hearing(rec)
+    try:
+        for block in clock:
+            hearing.feed(block)
+    except BaseException:
+        hearing.cancel()
+        raise
+    transcript = hearing.finish()  # the key: right after the last block
+    return transcript, clock.lag()
+
+
+def _push_to_talk_metrics(cases: Sequence[Case], rec: Any, seed: int, objects: list[Any],
+                          owners: list[str]) -> dict[str, float]:  # fmt: skip
+    """The same utterances said into push-to-talk (`push_to_talk`), noise of their own."""
+    from agent.voice import synthesize
+
+    rng = np.random.default_rng(seed + 2)
+    lags: list[float] = []
+    right = {"clean": 0, "noisy": 0}
+    for i, case in enumerate(cases):
+        progress(i + 1, len(cases), "push-to-talk")
+        audio = synthesize(case.text, case.voice, case.speed)
+        want = intent_key(case.text, objects, owners)
+        for cond in right:
+            std = snr_noise_std(audio) if cond == "noisy" else 0.0
+            t, lag = push_to_talk(audio, rec, std, rng)
+            lags.append(1000 * lag)
+            right[cond] += t.ok and intent_key(t.text, objects, owners) == want
+    return {
+        "ptt_command_accuracy_clean": round(right["clean"] / len(cases), 4),
+        "ptt_command_accuracy_noisy": round(right["noisy"] / len(cases), 4),
+        "ptt_latency_ms_median": round(statistics.median(lags), 2),
+        "ptt_latency_ms_p90": round(float(np.percentile(lags, 90)), 2),
+        "ptt_latency_ms_max": round(max(lags), 2),
+    }
 
 
 def enrol_voices(
@@ -665,6 +716,7 @@ def main(argv: Sequence[str]) -> int:
     rows, oog = _decode_rows(cases, lambda _voice: rec, rng, objects, owners)
     metrics: dict[str, float] = {"utterances": len(cases), "voices": len(set(VOICES))}
     metrics.update(_metrics(rows, oog))
+    metrics.update(_push_to_talk_metrics(cases, rec, args.seed, objects, owners))
     metrics["grammar_build_s"] = round(build_s, 3)
     enrolled_rows: list[dict[str, Any]] = []
     if not args.no_enrol:
@@ -705,6 +757,7 @@ def main(argv: Sequence[str]) -> int:
         "command_accuracy_clean": results.Target(">=", 0.95),
         "command_accuracy_noisy": results.Target(">=", 0.85),
         "decode_latency_ms_p90": results.Target("<=", 300.0),
+        "ptt_latency_ms_p90": results.Target("<=", 300.0),
     }
     if enrolled_rows:
         targets["command_accuracy_clean_enrolled"] = results.Target(">=", 0.95)
@@ -736,7 +789,10 @@ def main(argv: Sequence[str]) -> int:
         "chunk's audio arriving; chunks come every 30 ms and wait while the listener is busy) "
         "to the final hypothesis; the grammar search starts when 300 ms of the tail are left "
         "(`RecognizerConfig.search_ahead_s`), and the work left after the last chunk alone is "
-        "`finish_ms_p90`. "
+        "`finish_ms_p90`. *ptt_*: the same utterances (noise of their own) said into "
+        "push-to-talk as the chat hears it (`agent.voice.Hearing`, fed the blocks as they "
+        f"come), the key pressed {PTT_AFTER_S:g} s after espeak's clip ends (its own trailing "
+        "quiet included); latency from the key press to the transcript, in real time. "
         "Out-of-grammar: share of "
         f"{len(oog)} off-topic utterances not acted on. *_enrolled*: the same utterances with "
         "each voice enrolled first (`pga voice enrol`: the 20 prompts of "

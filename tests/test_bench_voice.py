@@ -59,3 +59,18 @@ def test_latency_counts_work_done_while_audio_arrives_only_where_it_falls_behind
         if c == 5:
             lags.append(clock.lag())
     assert lags[1] == pytest.approx(0.2)
+
+
+@pytest.mark.skipif(__import__("shutil").which("espeak-ng") is None, reason="no espeak-ng")
+def test_push_to_talk_is_timed_from_the_key_press() -> None:
+    import numpy as np
+
+    from agent.intents import KnownObject
+    from agent.voice import Recognizer, synthesize
+    from benchmarks.voice import push_to_talk
+
+    rec = Recognizer([KnownObject(1, "Alex", "sleeping pills")], ["Alex"])
+    audio = synthesize("where are my sleeping pills", "en-us", 150)
+    heard, lag = push_to_talk(audio, rec, 0.0, np.random.default_rng(0))
+    assert heard.ok and heard.text == "where are my sleeping pills"
+    assert 0.0 < lag < 5.0  # [s] the work after the key, plus any that had fallen behind
