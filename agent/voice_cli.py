@@ -62,11 +62,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         "learning",
         help="learn (or not) from the commands a person gives",
         description="Each command heard clearly from a person adds to what their voice profile "
-        # the numbers are agent.voice.usage's FIRST_SOLVE and RESOLVE_EVERY (a test holds
-        # them equal): importing it here would load the voice package for `pga --help`
+        # the numbers are agent.voice.usage's FIRST_SOLVE, RESOLVE_EVERY and REMEMBER_FRAMES
+        # (a test holds them equal): importing it here would load the voice package for
+        # `pga --help`
         "is made from (statistics, no audio), and after 10 commands, then every 10, the "
-        "profile is made again from all of them: someone who never enrolled is heard better "
-        "after a few days. On for everyone unless switched off here.",
+        "profile is made again from them: someone who never enrolled is heard better "
+        "after a few days. The last 200 s of speech count most, so a voice that changes is "
+        "followed. On for everyone unless switched off here.",
     )
     learning.add_argument(
         "state", type=str.lower, choices=("on", "off"), metavar="on|off", help="on or off"
@@ -281,7 +283,7 @@ def _status(args: argparse.Namespace) -> int:
     import datetime as dt
 
     from agent.voice import voice_profile_of
-    from agent.voice.usage import FIRST_SOLVE
+    from agent.voice.usage import FIRST_SOLVE, REMEMBER_FRAMES, fading
 
     with _open(args) as mem:
         users = {u.id: u.name for u in mem.list_users()}
@@ -309,6 +311,8 @@ def _status(args: argparse.Namespace) -> int:
         if r is not None and r.commands:
             n = f"{r.commands} command{'s' if r.commands != 1 else ''}"
             line += f"; learned from {n}" + (" since the enrolment" if r.from_enrolment else "")
+            if fading(r):
+                line += f" (the last {REMEMBER_FRAMES // 100} s of speech count most)"
         if r is not None and not r.enabled:
             line += f"; not learning from use now (`pga voice learning --user {who} on`)"
         print(line)

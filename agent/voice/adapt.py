@@ -434,6 +434,15 @@ class Statistics:
         return Statistics(self.g + other.g, self.k + other.k, self.frames + other.frames,
                           self.utterances + other.utterances)  # fmt: skip
 
+    def scaled(self, factor: float) -> Statistics:
+        """These statistics counting for `factor` (0 to 1) of what they did: the sums and the
+        frames scaled, the utterances still counted (`agent.voice.usage` lets old speech
+        fade this way)."""
+        if not 0.0 <= factor <= 1.0:
+            raise ValueError(f"a scale of {factor}; 0 to 1 expected")
+        return Statistics(self.g * factor, self.k * factor, round(self.frames * factor),
+                          self.utterances)  # fmt: skip
+
     def solve(self, prior: float = PRIOR) -> str:
         """The MLLR file these statistics give; AdaptationError with too few frames."""
         if self.frames < MIN_FRAMES:

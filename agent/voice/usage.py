@@ -5,9 +5,10 @@ Each command heard from a known person and trusted without asking (`Transcript.o
 the words heard, and its adaptation statistics
 (`agent.voice.adapt.Statistics`: some 64 KB whatever the number of commands, no audio) are
 added to that person's in the memory (`Memory.update_voice_learning`). After `FIRST_SOLVE`
-commands, and every `RESOLVE_EVERY` after that, their voice profile is solved again from all of
-them (and from their enrolment's, when they enrolled since this existed) and stored as with
-`pga voice enrol`: from the next command on they are heard with it. Speech that was denoised
+commands, and every `RESOLVE_EVERY` after that, their voice profile is solved again from them
+(and from their enrolment's, when they enrolled since this existed) and stored as with
+`pga voice enrol`: from the next command on they are heard with it. The statistics hold
+about the last 200 s of speech (`REMEMBER_FRAMES`); older speech fades out. Speech that was denoised
 adds to the transform for denoised speech; clean speech adds to both, the second through a
 noisy copy (`agent.voice.adapt.noisy_copy`, as an enrolment does).
 
@@ -31,6 +32,12 @@ log = logging.getLogger(__name__)
 
 FIRST_SOLVE = 10  # commands before a profile is first made from use
 RESOLVE_EVERY = 10  # commands between two solves after that
+# [10 ms frames] What a profile is solved from holds at most this much speech: about 200 s,
+# some 100 commands (an enrolment's 20 prompts are about 40 s). Once it is full, each command
+# weighs the old down by its own length, so older speech fades exponentially (by 1/e over
+# the next 200 s): a voice or microphone that changes, or a command heard wrongly, counts
+# less and less instead of for ever.
+REMEMBER_FRAMES = 20_000
 
 _lock = threading.Lock()
 _rng = np.random.default_rng()
@@ -68,10 +75,31 @@ def _statistics(data: bytes | None, what: str, user: str) -> Any:
         return None
 
 
-def _plus(old: Any, new: Any) -> Any:
+def _plus(old: Any, new: Any, limit: int | None = None) -> Any:
+    """`old + new`, with `old` weighted down so that the sum holds at most `limit` frames'
+    worth (`REMEMBER_FRAMES`): the newest command always counts in full."""
     if new is None:
         return old
-    return new if old is None else old + new
+    if old is None:
+        return new
+    limit = REMEMBER_FRAMES if limit is None else limit
+    room = max(limit - new.frames, 0)
+    if old.frames > room:
+        old = old.scaled(room / old.frames)
+    return old + new
+
+
+def fading(record: Any) -> bool:
+    """Whether a learning record's statistics are full (`REMEMBER_FRAMES`), so that its
+    oldest speech is fading out."""
+    from agent.voice.adapt import Statistics
+
+    if record.statistics is None:
+        return False
+    try:  # damaged ones are reported, and started again, by the next command's `learn_from`
+        return Statistics.from_bytes(record.statistics).frames >= REMEMBER_FRAMES - 1
+    except ValueError:
+        return False
 
 
 def due(record: Any, replaces_enrolment: bool = False) -> bool:

@@ -98,6 +98,50 @@ def test_statistics_of_commands_add_up_to_the_enrolment_s(commands) -> None:
     assert adapt.utterance_statistics(np.zeros(100, np.int16), "get my wallet") is None
 
 
+def voice_statistics(w: np.ndarray, frames: int, rng: np.random.Generator) -> adapt.Statistics:
+    """Statistics of `frames` frames of speech whose best transform is `w` ([streams, 13, 14]:
+    each row's A and b), as a command's would be: G per row positive definite, k = G w."""
+    empty = adapt.Statistics.empty()
+    m = rng.normal(size=empty.g.shape)
+    g = frames * (m @ m.swapaxes(-1, -2) + m.shape[-1] * np.eye(m.shape[-1])) / 100
+    return adapt.Statistics(g, np.einsum("fiab,fib->fia", g, w), frames, 1)
+
+
+def transform(s: adapt.Statistics) -> np.ndarray:
+    return np.array([[np.append(a[i], b[i]) for i in range(len(b))]
+                     for a, b in adapt._solve(s.g, s.k, 0.0)])  # fmt: skip
+
+
+def test_old_speech_fades_once_the_statistics_are_full() -> None:
+    """Until the statistics hold `limit` frames they are plain sums (all an enrolment and the
+    benchmark's 30 commands per voice ever reach); after that each command weighs the old
+    down by its length, so a voice that changed is followed instead of averaged in."""
+    rng = np.random.default_rng(3)
+    shape = adapt.Statistics.empty().k.shape
+    before, after = rng.normal(size=shape), rng.normal(size=shape)  # a voice, then a changed one
+    limit, n = 4000, 200
+    faded = summed = None
+    for i in range(100):  # 20,000 frames of the first voice: 5 x the limit
+        s = voice_statistics(before, n, rng)
+        faded, summed = usage._plus(faded, s, limit), usage._plus(summed, s, 10**9)
+        assert faded.frames <= limit
+        if (i + 1) * n <= limit:
+            assert np.array_equal(faded.g, summed.g), "nothing is forgotten before it is full"
+    assert np.allclose(transform(faded), before) and faded.frames == limit
+    for _ in range(60):  # then 3 x the limit of the changed voice
+        s = voice_statistics(after, n, rng)
+        faded, summed = usage._plus(faded, s, limit), usage._plus(summed, s, 10**9)
+    assert faded is not None and summed is not None and faded.utterances == 160
+    gap = np.linalg.norm(after - before)
+    assert np.linalg.norm(transform(faded) - after) < 0.1 * gap, "it follows the new voice"
+    assert np.linalg.norm(transform(summed) - after) > 0.3 * gap, "sums alone stay between"
+    half = faded.scaled(0.5)
+    assert np.allclose(half.g, faded.g / 2) and half.frames == limit // 2
+    assert np.allclose(transform(half), transform(faded)), "scaling alone changes no transform"
+    with pytest.raises(ValueError, match="0 to 1"):
+        faded.scaled(1.5)
+
+
 def fit(dec, pcm: np.ndarray, text: str) -> float | None:
     """The mean acoustic score per frame of `text` aligned to `pcm` (None: no alignment)."""
     try:
@@ -244,6 +288,32 @@ def test_an_enrolment_is_added_to_not_replaced(mem_dir: Path, commands) -> None:
         assert stats.utterances == made.recordings + usage.RESOLVE_EVERY
 
 
+@needs_espeak
+def test_a_full_profile_keeps_its_size_and_says_so(
+    mem_dir: Path, commands, monkeypatch, capsys
+) -> None:
+    """Through `learn_from` and the memory: the stored statistics stop growing at
+    `REMEMBER_FRAMES`, the profile is still solved from them, `pga voice status` says the
+    latest speech counts most."""
+    monkeypatch.setattr(usage, "REMEMBER_FRAMES", 1000)  # about five commands
+    with Memory.open(mem_dir) as mem:
+        anna = mem.get_user("Anna")
+        learned = [usage.learn_from(mem, "Anna", heard(t, p), np.random.default_rng(i))
+                   for i, (t, p) in enumerate(commands[: usage.FIRST_SOLVE])]  # fmt: skip
+        assert learned[-1] is not None and learned[-1].updated
+        record = mem.voice_learning(anna.id)
+        assert record is not None and usage.fading(record)
+        for blob in (record.statistics, record.denoised_statistics):
+            stats = adapt.Statistics.from_bytes(blob)  # type: ignore[arg-type]
+            assert 999 <= stats.frames <= 1000 and stats.utterances > 5
+        assert mem.voice_profile(anna.id) is not None
+    assert main(["voice", "status", "--memory", str(mem_dir)]) == 0
+    assert "(the last 10 s of speech count most)" in capsys.readouterr().out
+    monkeypatch.setattr(usage, "REMEMBER_FRAMES", 10**6)
+    assert not usage.fading(record)
+    assert not usage.fading(dataclasses.replace(record, statistics=b"damaged"))
+
+
 # -- where commands are heard, and the command line --------------------------------------------
 def test_push_to_talk_and_remote_audio_learn_after_the_command(monkeypatch) -> None:
     from agent.remote import server as remote
@@ -370,6 +440,7 @@ def test_learning_is_switched_off_and_on_from_the_command_line(mem_dir: Path, ca
     said = " ".join(capsys.readouterr().out.split())
     want = f"after {usage.FIRST_SOLVE} commands, then every {usage.RESOLVE_EVERY}, the profile"
     assert want in said, "the help's numbers are the code's"
+    assert f"The last {usage.REMEMBER_FRAMES // 100} s of speech count most" in said
     base = ["voice", "learning", "--memory", str(mem_dir)]
     assert main([*base, "--user", "Anna", "off"]) == 0
     assert "No longer learning Anna's voice" in capsys.readouterr().out
