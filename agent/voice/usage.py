@@ -8,9 +8,9 @@ added to that person's in the memory (`Memory.update_voice_learning`). After `FI
 commands, and every `RESOLVE_EVERY` after that, their voice profile is solved again from them
 (and from their enrolment's, when they enrolled since this existed) and stored as with
 `pga voice enrol`: from the next command on they are heard with it. The statistics hold
-about the last 200 s of speech (`REMEMBER_FRAMES`); older speech fades out. Speech that was denoised
-adds to the transform for denoised speech; clean speech adds to both, the second through a
-noisy copy (`agent.voice.adapt.noisy_copy`, as an enrolment does).
+about the last 200 s of speech (`REMEMBER_FRAMES`); older speech fades out. Speech that was
+denoised adds to the transform for denoised speech; clean speech adds to both, the second
+through a noisy copy (`agent.voice.adapt.noisy_copy`, as an enrolment does).
 
 The words are the recogniser's own, so a few are wrong (6 of 100 in the what-if that led here,
 docs/voice.md): a global transform estimated from thousands of frames is not bent much by
