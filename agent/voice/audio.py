@@ -130,14 +130,26 @@ def from_wav_bytes(data: bytes) -> np.ndarray:
         with wave.open(io.BytesIO(data), "rb") as w:
             rate, channels, width = w.getframerate(), w.getnchannels(), w.getsampwidth()
             frames = w.readframes(w.getnframes())
-    except (wave.Error, EOFError) as exc:
-        why = str(exc) or "it ends before its header does"  # a cut-off file: a bare EOFError
+    except (wave.Error, EOFError, RuntimeError, ValueError, OverflowError) as exc:
+        # a cut-off file: a bare EOFError; a chunk size past its end: wave's bare RuntimeError
+        why = str(exc) or (
+            "it ends before its header does" if isinstance(exc, EOFError)
+            else "a chunk runs past the end of the file"
+        )  # fmt: skip
         raise AudioError(
             f"not a PCM WAV file ({why}); convert it with: sox in.x -b 16 out.wav"
         ) from None
     dtype = {1: np.uint8, 2: np.int16, 4: np.int32}.get(width)
     if dtype is None:
         raise AudioError(f"{8 * width}-bit WAV is not supported; use 16-bit PCM")
+    # a damaged or made-up header must not make the resampler build gigabytes (a 1 Hz "rate"
+    # is 16,000 samples out for each one in)
+    if not MIN_RATE <= rate <= MAX_RATE:
+        raise AudioError(f"a WAV at {rate} Hz; {MIN_RATE}-{MAX_RATE} Hz expected "
+                         f"(convert it with: sox in.wav -r 16000 out.wav)")  # fmt: skip
+    if not 1 <= channels <= MAX_CHANNELS:
+        raise AudioError(f"a WAV with {channels} channels; 1 to {MAX_CHANNELS} expected")
+    frames = frames[: len(frames) // (width * channels) * (width * channels)]  # whole frames
     x = np.frombuffer(frames, dtype=dtype).astype(np.float64)
     if width == 1:
         x = (x - 128.0) * 256.0
@@ -209,6 +221,38 @@ def add_noise(
     added = rng.normal(0.0, scale, audio.size) if noise is None else scale * noise
     x = audio.astype(np.float64) + added
     return np.clip(np.round(x), -32768, 32767).astype(np.int16)
+
+
+MIN_RATE, MAX_RATE = 8_000, 192_000  # [Hz] sample rates a WAV may have
+MAX_CHANNELS = 8
+QUIET_BEFORE_S, QUIET_AFTER_S = 0.3, 0.45  # the endpointer's pre-roll and quiet tail
+LEAST_NOISE = 2.0  # [int16 std] the least a real microphone has
+
+
+def with_quiet_around(audio: np.ndarray, frame: int = 480) -> np.ndarray:
+    """A clip with noise as loud as its own quietest 30 ms (at least `LEAST_NOISE`) put
+    `QUIET_BEFORE_S` before it when it does not start quiet, and `QUIET_AFTER_S` after it when
+    it does not end quiet (quiet: within 4 dB of that quietest frame). A file cut tight to the
+    speech (a synthesiser's, a sound editor's) leaves the endpointer no quiet to learn the
+    floor from: it took the first word for the floor, and the search lost that word ("get my
+    wallet" heard as "yeah"). A clip with quiet of its own is returned as it is. Seeded, so a
+    clip is always heard the same."""
+    x = np.asarray(audio, dtype=np.int16).reshape(-1)
+    n_before, n_after = (round(s * SAMPLE_RATE / frame) for s in (QUIET_BEFORE_S, QUIET_AFTER_S))
+    whole = len(x) // frame * frame
+    if whole // frame < n_before + n_after:
+        before = after = True
+        level = LEAST_NOISE
+    else:
+        frames = x[:whole].astype(np.float64).reshape(-1, frame)
+        rms = np.sqrt((frames * frames).mean(axis=1))
+        level = max(LEAST_NOISE, float(rms.min()))
+        quiet = rms < level * 10 ** (4.0 / 20)
+        before, after = not quiet[:n_before].all(), not quiet[-n_after:].all()
+    if not (before or after):
+        return x
+    return pad(x, QUIET_BEFORE_S if before else 0.0, QUIET_AFTER_S if after else 0.0, level,
+               np.random.default_rng(0))  # fmt: skip
 
 
 def pad(audio: np.ndarray, before_s: float, after_s: float, level: float = 0.0,

@@ -35,6 +35,7 @@ from agent.voice.audio import (
     resample,
     snr_db,
     suppress_noise,
+    with_quiet_around,
 )
 from agent.voice.config import RecognizerConfig
 from agent.voice.grammar import Grammar, NamedObject, Vocabulary, build_grammar
@@ -508,8 +509,9 @@ class Recognizer:
     def transcribe(self, audio: np.ndarray, sample_rate: int = SAMPLE_RATE) -> Transcript:
         """A whole utterance (int16 mono; resampled to 16 kHz if need be). The speech is cut
         out by the endpointer first, as from a stream: long silences around it would weigh
-        on the utterance's cepstral mean."""
-        pcm = speech_span(resample(np.asarray(audio).reshape(-1), sample_rate))
+        on the utterance's cepstral mean. Quiet is put around the clip before
+        (`audio.with_quiet_around`), so one cut tight to the speech keeps its first word."""
+        pcm = speech_span(with_quiet_around(resample(np.asarray(audio).reshape(-1), sample_rate)))
         utt = self.utterance()
         try:
             utt.feed(pcm)

@@ -346,6 +346,61 @@ def test_silence_is_not_a_command(recognizer) -> None:
         assert (t.ok, t.text) == (False, "")
 
 
+def test_quiet_is_put_only_where_a_clip_has_none() -> None:
+    from agent.voice.audio import QUIET_AFTER_S, QUIET_BEFORE_S, with_quiet_around
+
+    rng = np.random.default_rng(4)
+    t = np.arange(int(1.2 * SAMPLE_RATE)) / SAMPLE_RATE
+    tone = (8000 * np.sin(2 * np.pi * 440 * t)).astype(np.int16)
+    tone[int(0.5 * SAMPLE_RATE) : int(0.6 * SAMPLE_RATE)] = 0  # a pause between two words
+    before, after = (int(s * SAMPLE_RATE) for s in (QUIET_BEFORE_S, QUIET_AFTER_S))
+    tight = with_quiet_around(tone)  # starts and ends loud: quiet on both sides
+    assert len(tight) == len(tone) + before + after
+    assert np.array_equal(tight[before : before + len(tone)], tone)
+    assert 1.0 < tight[:before].std() < 3.0, "as quiet as the quietest part (a microphone's least)"
+    noise = lambda s: np.round(rng.normal(0, 30, int(s * SAMPLE_RATE))).astype(np.int16)  # noqa: E731
+    recorded = np.concatenate([noise(0.5), tone + noise(1.2), noise(0.6)])
+    kept = with_quiet_around(recorded)
+    assert np.array_equal(kept, recorded), "a clip with quiet of its own is left as it is"
+    cut_at_end = np.concatenate([noise(0.5), tone + noise(1.2)])
+    out = with_quiet_around(cut_at_end)
+    assert len(out) == len(cut_at_end) + after
+    assert np.array_equal(out[: len(cut_at_end)], cut_at_end)
+    assert 20 < out[-after:].std() < 40, "the quiet added is as loud as the clip's own"
+    assert len(with_quiet_around(tone[:100])) == 100 + before + after  # too short to tell
+
+
+@needs_espeak
+def test_a_clip_cut_tight_to_the_speech_keeps_its_first_words(recognizer, monkeypatch) -> None:
+    """A synthesiser's or a sound editor's file starts with the first word: without quiet put
+    before it the endpointer took that word for the noise floor ("bring me my phone" heard as
+    "no", and trusted)."""
+    import agent.voice.recognizer as rec_module
+    from agent.voice import synthesize
+
+    cases = [("bring me my phone", "en+f2"), ("this is my wallet", "en+m3"),
+             ("where are my house keys", "en"), ("bring me my phone", "en-us"),
+             ("bring me my phone", "en+m3"),
+             ("give me the pills i take at night", "en+f2")]  # fmt: skip
+    clips = []
+    for text, voice in cases:
+        audio = synthesize(text, voice, 160)
+        speech = np.nonzero(audio)[0]
+        clips.append((text, audio[speech[0] : speech[-1] + 1]))
+
+    def heard(text: str, clip: np.ndarray) -> tuple[bool, bool]:
+        t = recognizer.transcribe(clip)
+        right = t.in_grammar and intent_of(t.text) == intent_of(text)
+        return right, t.ok and right
+
+    now = [heard(text, clip) for text, clip in clips]
+    assert all(right for right, _ in now), now
+    assert sum(trusted for _, trusted in now) >= 4, now
+    monkeypatch.setattr(rec_module, "with_quiet_around", lambda clip: clip)
+    before = [heard(text, clip) for text, clip in clips]
+    assert sum(right for right, _ in before) <= 2, "what the quiet is for"
+
+
 @needs_espeak
 def test_stream_and_wav_file_inputs(recognizer, tmp_path) -> None:
     import agent.voice as voice

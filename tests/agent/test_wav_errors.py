@@ -17,8 +17,9 @@ from agent.voice.audio import AudioError, read_wav, to_wav_bytes
         (b"RIFF", "it ends before its header does"),  # cut off: a bare EOFError inside
         (b"RIFF\x10\x00\x00\x00WAVEfmt ", "fmt chunk and/or data chunk missing"),
         (b"\x00\x01" * 500, "file does not start with RIFF id"),
+        (b"RIFF1234WAVEjunkjunk", "a chunk runs past the end of the file"),  # a bare RuntimeError
     ],
-    ids=["cut-off", "no-chunks", "not-riff"],
+    ids=["cut-off", "no-chunks", "not-riff", "chunk-past-end"],
 )
 def test_a_bad_wav_names_the_file_and_the_reason(tmp_path: Path, data: bytes, why: str) -> None:
     wav = tmp_path / "trunc.wav"
@@ -52,3 +53,51 @@ def test_a_bad_wav_sent_to_the_remote_server_is_a_clear_bad_request() -> None:
     message = str(exc.value)
     assert "the audio cannot be used: not a PCM WAV file" in message
     assert "/tmp" not in message and "cannot use" not in message  # no file name
+
+
+def _with(header_field: str, value: int) -> bytes:
+    import struct
+
+    data = bytearray(to_wav_bytes(np.zeros(1600, dtype=np.int16)))
+    offset, fmt = {"channels": (22, "<H"), "rate": (24, "<I")}[header_field]
+    struct.pack_into(fmt, data, offset, value)
+    return bytes(data)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "why"),
+    [("rate", 1, "a WAV at 1 Hz; 8000-192000 Hz expected"),
+     ("rate", 0, "a WAV at 0 Hz"), ("rate", 2**31 - 1, "Hz expected"),
+     ("channels", 0, "channels"), ("channels", 300, "a WAV with 300 channels; 1 to 8")],
+)  # fmt: skip
+def test_a_made_up_header_is_refused_before_anything_is_built(
+    tmp_path: Path, field: str, value: int, why: str
+) -> None:
+    """A 1 Hz "rate" used to make the resampler build 16,000 samples for each one sent: a
+    request of 1 MB to the remote server took all the memory there was."""
+    wav = tmp_path / "made-up.wav"
+    wav.write_bytes(_with(field, value))
+    with pytest.raises(AudioError, match=why):
+        read_wav(wav)
+
+
+def test_damaged_wavs_are_refused_with_an_audio_error_only() -> None:
+    """Headers damaged at random (a seeded few hundred): each one reads, or is refused with
+    an AudioError; nothing else escapes, nothing huge is built."""
+    import random
+
+    from agent.voice.audio import from_wav_bytes
+
+    good = to_wav_bytes(np.arange(16000, dtype=np.int16))
+    rng = random.Random(0)
+    for _ in range(600):
+        data = bytearray(good[: rng.randint(0, 400)])
+        for _ in range(rng.randint(1, 6)):
+            if data:
+                data[rng.randrange(min(len(data), 60))] = rng.randrange(256)
+        try:
+            out = from_wav_bytes(bytes(data))
+        except AudioError as exc:
+            assert str(exc)
+        else:
+            assert out.dtype == np.int16 and len(out) < 200_000
