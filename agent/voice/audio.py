@@ -229,29 +229,35 @@ QUIET_BEFORE_S, QUIET_AFTER_S = 0.3, 0.45  # the endpointer's pre-roll and quiet
 LEAST_NOISE = 2.0  # [int16 std] the least a real microphone has
 
 
-def with_quiet_around(audio: np.ndarray, frame: int = 480) -> np.ndarray:
-    """A clip with noise as loud as its own quietest 30 ms (at least `LEAST_NOISE`) put
-    `QUIET_BEFORE_S` before it when it does not start quiet, and `QUIET_AFTER_S` after it when
-    it does not end quiet (quiet: within 4 dB of that quietest frame). A file cut tight to the
-    speech (a synthesiser's, a sound editor's) leaves the endpointer no quiet to learn the
-    floor from: it took the first word for the floor, and the search lost that word ("get my
-    wallet" heard as "yeah"). A clip with quiet of its own is returned as it is. Seeded, so a
-    clip is always heard the same."""
+def quiet_ends(audio: np.ndarray, frame: int = 480) -> tuple[bool, bool, float]:
+    """Whether a clip starts quiet (its first `QUIET_BEFORE_S`) and ends quiet (its last
+    `QUIET_AFTER_S`) — every 30 ms frame there within 4 dB of its quietest — and the level
+    [int16 std] of that quietest frame (at least `LEAST_NOISE`). A clip too short to tell
+    does neither."""
     x = np.asarray(audio, dtype=np.int16).reshape(-1)
     n_before, n_after = (round(s * SAMPLE_RATE / frame) for s in (QUIET_BEFORE_S, QUIET_AFTER_S))
     whole = len(x) // frame * frame
     if whole // frame < n_before + n_after:
-        before = after = True
-        level = LEAST_NOISE
-    else:
-        frames = x[:whole].astype(np.float64).reshape(-1, frame)
-        rms = np.sqrt((frames * frames).mean(axis=1))
-        level = max(LEAST_NOISE, float(rms.min()))
-        quiet = rms < level * 10 ** (4.0 / 20)
-        before, after = not quiet[:n_before].all(), not quiet[-n_after:].all()
-    if not (before or after):
+        return False, False, LEAST_NOISE
+    frames = x[:whole].astype(np.float64).reshape(-1, frame)
+    rms = np.sqrt((frames * frames).mean(axis=1))
+    level = max(LEAST_NOISE, float(rms.min()))
+    quiet = rms < level * 10 ** (4.0 / 20)
+    return bool(quiet[:n_before].all()), bool(quiet[-n_after:].all()), level
+
+
+def with_quiet_around(audio: np.ndarray) -> np.ndarray:
+    """A clip with noise as loud as its own quietest 30 ms put `QUIET_BEFORE_S` before it
+    when it does not start quiet, and `QUIET_AFTER_S` after it when it does not end quiet
+    (`quiet_ends`). A file cut tight to the speech (a synthesiser's, a sound editor's) leaves
+    the endpointer no quiet to learn the floor from: it took the first word for the floor,
+    and the search lost that word ("get my wallet" heard as "yeah"). A clip with quiet of
+    its own is returned as it is. Seeded, so a clip is always heard the same."""
+    x = np.asarray(audio, dtype=np.int16).reshape(-1)
+    starts, ends, level = quiet_ends(x)
+    if starts and ends:
         return x
-    return pad(x, QUIET_BEFORE_S if before else 0.0, QUIET_AFTER_S if after else 0.0, level,
+    return pad(x, 0.0 if starts else QUIET_BEFORE_S, 0.0 if ends else QUIET_AFTER_S, level,
                np.random.default_rng(0))  # fmt: skip
 
 

@@ -216,6 +216,25 @@ def test_a_recording_heard_while_it_is_made_is_heard_as_the_whole(rec) -> None:
 
 
 @needs_espeak
+def test_a_recording_begun_while_talking_is_heard_as_the_clip_is(rec) -> None:
+    """The key pressed as the first word starts: no quiet before it, so the endpointer's
+    floor came from that word; `finish` hears the recording again whole, with quiet put
+    before it (`audio.with_quiet_around`), the transcript `transcribe` gives."""
+    from agent.voice import Hearing, synthesize
+
+    said = synthesize("bring me my phone", "en+f2", 160)
+    start = int(np.nonzero(said)[0][0])
+    tail = np.random.default_rng(3).normal(0.0, 2.0, int(0.6 * SAMPLE_RATE))
+    recording = np.concatenate([said[start:], tail]).astype(np.int16)
+    hearing = Hearing(rec)
+    for i in range(0, len(recording), 480):
+        hearing.feed(recording[i : i + 480])
+    heard = hearing.finish()
+    assert heard.text == rec.transcribe(recording).text
+    assert heard.ok and heard.text == "bring me my phone"
+
+
+@needs_espeak
 def test_a_knock_in_a_recording_is_left_out_and_silence_is_nothing(rec) -> None:
     from agent.voice import Hearing
 
