@@ -39,7 +39,10 @@ def parse_say(payload: bytes | None, max_bytes: int = MAX_REQUEST_BYTES) -> SayR
         raise BadRequest(f"request too large ({len(payload)} bytes; at most {max_bytes})")
     try:
         data = json.loads(payload.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except RecursionError:  # "[[[[…": deeper than the parser goes
+        raise BadRequest('not JSON this agent reads (nested too deeply): send '
+                         '{"text": "what you say"}') from None  # fmt: skip
+    except ValueError as exc:  # not UTF-8, not JSON, or an integer of thousands of digits
         raise BadRequest(f'not JSON ({exc}): send {{"text": "what you say"}}') from None
     if not isinstance(data, dict):
         raise BadRequest(f'expected a JSON object like {{"text": "…"}}, got {type(data).__name__}')
@@ -54,9 +57,11 @@ def parse_say(payload: bytes | None, max_bytes: int = MAX_REQUEST_BYTES) -> SayR
     rid = data.get("id")
     if rid is not None and not (
         (isinstance(rid, str) and len(rid) <= MAX_ID_CHARS)
-        or (isinstance(rid, int) and not isinstance(rid, bool))
+        or (isinstance(rid, int) and not isinstance(rid, bool) and abs(rid) < 2**63)
     ):
-        raise BadRequest(f"id must be a number or a string of at most {MAX_ID_CHARS} characters")
+        raise BadRequest(
+            f"id must be a whole number (64-bit) or a string of at most {MAX_ID_CHARS} characters"
+        )
     text, wav = data.get("text"), data.get("wav_b64")
     if (text is None) == (wav is None):
         raise BadRequest('send exactly one of "text" and "wav_b64"')
@@ -68,7 +73,9 @@ def parse_say(payload: bytes | None, max_bytes: int = MAX_REQUEST_BYTES) -> SayR
     if text is not None:
         if not isinstance(text, str):
             raise BadRequest(f'"text" must be a string, not {type(text).__name__}')
-        text = " ".join(text.split())  # no control characters or line breaks reach the agent
+        # no control characters (escape sequences, NUL), lone surrogates or line breaks reach
+        # the agent
+        text = " ".join("".join(c if c.isprintable() else " " for c in text).split())
         if not text:
             raise BadRequest('"text" is empty: say something')
         if len(text) > MAX_TEXT_CHARS:

@@ -411,6 +411,34 @@ def _solve(g: np.ndarray, k: np.ndarray, prior: float) -> list[tuple[np.ndarray,
 
 
 _STATS_VERSION = 1
+_MAX_STATS_BYTES = 1 << 20  # all of a statistics archive's arrays (g is about 60 KB)
+_MAX_SUM = 1e15  # a sum over frames of a day of speech is some 1e9; more is damage (1e308
+# made the solve give NaN)
+
+
+def _check_sizes(data: bytes) -> None:
+    """ValueError when an npz archive's arrays, by their headers, would take more than
+    `_MAX_STATS_BYTES`, before any is read: a header can declare any shape, and numpy
+    allocates it first (a 5 KB file declaring 10**13 numbers asked for 73 TiB)."""
+    import io
+    import zipfile
+
+    from numpy.lib import format as npy
+
+    if not data.startswith(b"PK"):
+        return  # not a zip: np.load says what it is
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        total = 0
+        for info in zf.infolist():
+            if info.file_size > _MAX_STATS_BYTES:
+                raise ValueError(f"{info.filename} is {info.file_size} bytes unpacked")
+            with zf.open(info) as f:
+                major, _minor = npy.read_magic(f)
+                read = npy.read_array_header_1_0 if major == 1 else npy.read_array_header_2_0
+                shape, _fortran, dtype = read(f)
+            total += int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+            if total > _MAX_STATS_BYTES:
+                raise ValueError(f"arrays of {total} bytes declared")
 
 
 @dataclass(frozen=True, eq=False)
@@ -449,7 +477,12 @@ class Statistics:
             raise AdaptationError(
                 f"{self.frames / 100:.1f} s of speech; at least {MIN_FRAMES / 100:.0f} s needed"
             )
-        return mllr_text(_solve(self.g, self.k, prior))
+        try:
+            text = mllr_text(_solve(self.g, self.k, prior))
+            check_mllr(text)
+        except (np.linalg.LinAlgError, ValueError) as exc:  # damaged sums: singular, not finite
+            raise AdaptationError(f"these statistics give no usable transform ({exc})") from None
+        return text
 
     def to_bytes(self) -> bytes:
         import io
@@ -466,10 +499,12 @@ class Statistics:
         import zipfile
 
         try:
+            _check_sizes(data)
             with np.load(io.BytesIO(data), allow_pickle=False) as z:  # a .npy: no `with`
                 version, g, k, counts = (z[n] for n in ("version", "g", "k", "counts"))
             version = int(version)
         except (OSError, ValueError, KeyError, EOFError, TypeError, AttributeError,
+                MemoryError, NotImplementedError, RuntimeError,
                 zipfile.BadZipFile) as exc:  # fmt: skip
             raise ValueError(f"not adaptation statistics ({exc})") from None
         if version != _STATS_VERSION:
@@ -483,7 +518,11 @@ class Statistics:
             raise ValueError("adaptation statistics of the wrong shape for this model")
         if g.dtype.kind not in "fiu" or k.dtype.kind not in "fiu" or counts.dtype.kind not in "iu":
             raise ValueError("adaptation statistics that are not numbers")
-        if not (np.isfinite(g).all() and np.isfinite(k).all()) or (counts < 0).any():
+        if (
+            not (np.isfinite(g).all() and np.isfinite(k).all())
+            or (counts < 0).any()
+            or max(np.abs(g).max(), np.abs(k).max()) > _MAX_SUM
+        ):
             raise ValueError("adaptation statistics that hold impossible numbers")
         return cls(g.astype(np.float64), k.astype(np.float64), int(counts[0]), int(counts[1]))
 

@@ -269,6 +269,9 @@ def test_the_speaker_comes_from_the_login_not_the_message(service) -> None:
         (b'{"wav_b64": "%%%"}', "not valid base64"),
         (b'{"text": "hi", "colour": "red"}', "unknown fields"),
         (b'{"text": "hi", "id": [1]}', "id must be"),
+        (b'{"text": "hi", "id": 123456789012345678901234567890}', "id must be"),
+        (b'{"text": "hi", "id": ' + b"9" * 5000 + b"}", "not JSON"),  # past int()'s digits
+        (b"[" * 100_000, "nested too deeply"),  # was a RecursionError, "internal error"
         (b'{"text": "hi", "unsure": "yes"}', '"unsure" must be true or false'),
         (b'{"wav_b64": "UklGRg==", "unsure": true}', '"unsure" goes with "text"'),
         (json.dumps({"text": "x" * 5000}).encode(), "too long"),
@@ -477,6 +480,9 @@ def test_parse_say_accepts_text_and_wav_and_echoes_the_id() -> None:
     assert req.wav == wav and req.text is None
     with pytest.raises(BadRequest):
         payloads.parse_say(b'{"text": true}')
+    # escape sequences, NUL and lone surrogates do not reach the agent (nor its replies)
+    tricky = payloads.parse_say(b'{"text": "get\\u001b my\\u0000 wallet\\ud800\\u200b"}')
+    assert tricky.text == "get my wallet"
     assert payloads.parse_say(b'{"text": "get my keys", "unsure": true}').unsure
     assert not payloads.parse_say(b'{"text": "get my keys"}').unsure
 

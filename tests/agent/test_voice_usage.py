@@ -77,6 +77,47 @@ def test_statistics_survive_bytes_and_refuse_garbage() -> None:
             adapt.Statistics.from_bytes(data)
     with pytest.raises(adapt.AdaptationError):
         adapt.Statistics.empty().solve()  # no frames: nothing to solve from
+    with pytest.raises(adapt.AdaptationError, match="no usable transform"):
+        adapt.Statistics(empty.g, empty.k, 10_000, 9).solve()  # all zeros: singular
+
+
+def test_statistics_that_would_take_all_the_memory_are_refused_unread() -> None:
+    """Found by fuzzing: a 5 KB archive whose header declares 10**13 numbers made numpy ask
+    for 73 TiB; a small archive can unpack to gigabytes; 1e308 passed every check and solved
+    to NaN."""
+    import io
+    import zipfile
+
+    from numpy.lib import format as npy
+
+    empty = adapt.Statistics.empty()
+
+    def archive(**arrays: bytes) -> bytes:
+        members = {"version": np.array(1), "g": empty.g, "k": empty.k,
+                   "counts": np.array([900, 3])}  # fmt: skip
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+            for name, value in members.items():
+                if name in arrays:
+                    zf.writestr(f"{name}.npy", arrays[name])
+                    continue
+                one = io.BytesIO()
+                np.save(one, value)
+                zf.writestr(f"{name}.npy", one.getvalue())
+        return buf.getvalue()
+
+    assert adapt.Statistics.from_bytes(archive()).frames == 900
+    header = io.BytesIO()
+    npy.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False,
+                                        "shape": (10**13,)})  # fmt: skip
+    huge = io.BytesIO()
+    np.save(huge, np.zeros(3_000_000))  # 24 MB unpacked, a few KB packed
+    absurd = io.BytesIO()
+    np.save(absurd, empty.g + 1e308)
+    for data in (archive(g=header.getvalue() + bytes(64)), archive(g=huge.getvalue()),
+                 archive(g=absurd.getvalue())):  # fmt: skip
+        with pytest.raises(ValueError, match="adaptation statistics"):
+            adapt.Statistics.from_bytes(data)
 
 
 @needs_espeak
