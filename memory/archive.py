@@ -39,6 +39,12 @@ from memory.paths import BLOB_DIR, DB_NAME
 
 log = logging.getLogger(__name__)
 
+#: What reading a truncated or corrupt (compressed) tar raises, besides ``TarError``.
+_DAMAGED_ARCHIVE = (tarfile.TarError, EOFError, zlib.error, gzip.BadGzipFile, lzma.LZMAError)
+#: A manifest is a few hundred bytes; one of more is not pga's (a 1.5 MB archive held 1.5 GB
+#: of it, all read into memory before the JSON parser saw it).
+MAX_MANIFEST_BYTES = 1 << 20
+
 
 def refuse_existing(target: Path, overwrite: bool) -> None:
     if overwrite or not target.exists():
@@ -62,7 +68,7 @@ def check_archive_source(archive: Path) -> None:
     try:
         with tarfile.open(archive, "r:*"):
             pass
-    except tarfile.TarError:
+    except _DAMAGED_ARCHIVE:  # a few bytes of gzip: a bare EOFError
         raise MemoryCorruptError(f"{archive} is not a pga memory archive (.tar.gz)") from None
     except OSError as e:
         raise MemoryStoreError(f"cannot read {archive}: {e.strerror or e}") from None
@@ -94,18 +100,26 @@ def copy_backup(src: Path, staging: Path, known_version: int) -> None:
         source.close()
     for _what, _ident, rel in refs:
         pure = PurePosixPath(rel)
-        if pure.is_absolute() or ".." in pure.parts or pure.parts[0] != BLOB_DIR:
+        if (
+            pure.is_absolute()
+            or ".." in pure.parts
+            or len(pure.parts) < 2  # "" and "." have no parts, "blobs" is the folder itself
+            or pure.parts[0] != BLOB_DIR
+        ):
             raise MemoryCorruptError(f"the backup refers to a file outside {BLOB_DIR}/: {rel!r}")
         from_path = src.joinpath(*pure.parts)
+        # a link would copy whatever it points at (/etc/passwd) into the memory
+        steps = (src.joinpath(*pure.parts[: i + 1]) for i in range(len(pure.parts)))
+        link = next((p for p in steps if p.is_symlink()), None)
+        if link is not None:
+            raise MemoryCorruptError(
+                f"the backup at {src} has a link where a file belongs: {link}; nothing was changed"
+            )
         if not from_path.is_file():
             raise MemoryCorruptError(f"the backup at {src} lacks {rel}")
         out = staging.joinpath(*pure.parts)
         make_dirs(out.parent)
         shutil.copyfile(from_path, out)
-
-
-#: What reading a truncated or corrupt (compressed) tar raises, besides ``TarError``.
-_DAMAGED_ARCHIVE = (tarfile.TarError, EOFError, zlib.error, gzip.BadGzipFile, lzma.LZMAError)
 
 
 def extract_archive(archive: Path, staging: Path, known_version: int) -> Path:
@@ -137,18 +151,24 @@ def _unpack(tar: tarfile.TarFile, archive: Path, staging: Path, known_version: i
         ):
             raise MemoryCorruptError(f"{archive} has an unexpected member {m.name!r}")
     try:
-        raw = tar.extractfile(f"{ARCHIVE_ROOT}/{MANIFEST}")
+        info = tar.getmember(f"{ARCHIVE_ROOT}/{MANIFEST}")
+        raw = tar.extractfile(info)
     except KeyError:
         raw = None
     if raw is None:
         raise MemoryCorruptError(f"{archive} has no {ARCHIVE_ROOT}/{MANIFEST}")
+    if info.size > MAX_MANIFEST_BYTES:
+        raise MemoryCorruptError(
+            f"{archive} is not a pga memory archive: its {MANIFEST} is {info.size} bytes"
+        )
     try:
         manifest = json.loads(raw.read())
         if not isinstance(manifest, dict) or manifest.get("format") != ARCHIVE_FORMAT:
             raise ValueError("not a pga memory manifest")
         format_version = int(manifest.get("format_version", 0))
         schema_version = int(manifest.get("schema_version", 0))
-    except (ValueError, TypeError) as e:  # JSONDecodeError and UnicodeDecodeError too
+    except (ValueError, TypeError, OverflowError, RecursionError) as e:  # JSONDecodeError and
+        # UnicodeDecodeError too; OverflowError: a version of Infinity; RecursionError: "[[[…"
         raise MemoryCorruptError(
             f"{archive} is not a pga memory archive: its {MANIFEST} is damaged ({e})"
         ) from None
@@ -165,6 +185,13 @@ def _unpack(tar: tarfile.TarFile, archive: Path, staging: Path, known_version: i
             f"{archive} is not a memory archive: it has no database; the memory was not changed"
         )
     make_dirs(staging)
+    unpacked = sum(m.size for m in members if m.isfile())
+    free = shutil.disk_usage(staging).free
+    if unpacked > free:
+        raise MemoryStoreError(
+            f"{archive} unpacks to {unpacked / 1e9:.1f} GB and only {free / 1e9:.1f} GB are free "
+            f"beside {staging.parent}; the memory was not changed"
+        )
     tar.extractall(staging, filter="data")
 
 

@@ -154,3 +154,54 @@ def test_restore_and_import_refuse_a_memory_open_in_this_process(
         Memory.import_(mem.export(tmp_path / "a.tar"), mem.root, overwrite=True)
     with pytest.raises(MemoryStoreError, match="pick another path"):
         Memory.restore(backup, backup)
+
+
+def test_damaged_or_made_up_archives_are_refused_not_crashed_on(
+    tmp_path: Path, mem: Memory, png
+) -> None:
+    """Found by fuzzing: each of these used to end in a traceback (or, for the huge manifest,
+    in gigabytes read into memory)."""
+    _populate(mem, png)
+    mem.close()
+    manifest = {"format": "pga-memory", "format_version": 1, "schema_version": 1}
+    bad = {
+        "infinite-version": json.dumps({**manifest, "format_version": float("inf")}).encode(),
+        "nested": b"[" * 100_000,
+        "huge": b" " * (2 << 20) + json.dumps(manifest).encode(),
+    }
+    for name, text in bad.items():
+        archive = _tar(tmp_path / f"{name}.tar", {"pga-memory/manifest.json": text})
+        with pytest.raises(MemoryCorruptError, match="not a pga memory archive"):
+            Memory.import_(archive, mem.root, overwrite=True)
+    with Memory.open(mem.root) as m:
+        whole = m.export(tmp_path / "whole.tar.gz")
+    (tmp_path / "cut.tar.gz").write_bytes(whole.read_bytes()[:10])  # a bare EOFError
+    with pytest.raises(MemoryCorruptError, match="not a pga memory archive"):
+        Memory.import_(tmp_path / "cut.tar.gz", mem.root, overwrite=True)
+    with Memory.open(mem.root) as still:
+        assert [o.name for o in still.list_objects()] == ["wallet"]
+
+
+def test_a_backup_with_a_link_or_an_empty_path_is_refused(tmp_path: Path, mem: Memory, png) -> None:
+    import sqlite3
+
+    _populate(mem, png)
+    backup = mem.backup(tmp_path / "backup")
+    mem.close()
+    db = backup / "memory.sqlite3"
+    with sqlite3.connect(db) as conn:
+        (path,) = conn.execute("SELECT path FROM images").fetchone()
+    secret = tmp_path / "secret.txt"
+    secret.write_text("not the robot's")
+    blob = backup.joinpath(*Path(path).parts)
+    blob.unlink()
+    blob.symlink_to(secret)  # restored, it used to copy the file it points at
+    with pytest.raises(MemoryCorruptError, match="a link where a file belongs"):
+        Memory.restore(backup, tmp_path / "linked")
+    assert not (tmp_path / "linked").exists()
+    for empty in ("", "."):
+        with sqlite3.connect(db) as conn:
+            conn.execute("UPDATE images SET path = ?", (empty,))
+        with pytest.raises(MemoryCorruptError, match="outside blobs/"):  # was an IndexError
+            Memory.restore(backup, tmp_path / "empty")
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
