@@ -31,6 +31,8 @@ def load_script(path: str | Path) -> dict:
         data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except UnicodeDecodeError:
         raise ScriptError(f"{path} is not a text file: a script is YAML text") from None
+    except RecursionError:
+        raise ScriptError(f"cannot read script {path}: nested too deeply") from None
     except (OSError, yaml.YAMLError) as exc:
         raise ScriptError(f"cannot read script {path}: {exc}") from None
     if not isinstance(data, dict) or not isinstance(data.get("turns"), list):
@@ -107,8 +109,11 @@ def _check_turn(where: str, turn: dict) -> None:
         raise ScriptError(f"{where}: expect keys are {sorted(EXPECT_KEYS)}")
     for key in ("reply", "no_reply"):
         if key in expect:
+            if not isinstance(expect[key], str):  # a list of aliases of aliases is gigabytes
+                raise ScriptError(f"{where}: expect `{key}` is a regex, text (quote it), not "
+                                  f"a {type(expect[key]).__name__}")  # fmt: skip
             try:
-                re.compile(str(expect[key]))
+                re.compile(expect[key])
             except re.error as exc:
                 raise ScriptError(f"{where}: expect `{key}` is not a regex: {exc}") from None
 

@@ -148,7 +148,8 @@ def load_household(name: str, directory: Path | None = None) -> Household:
     """Load and validate `world/households/<name>.yaml` (or one in `directory`)."""
     directory = directory or HOUSEHOLDS_DIR
     path = directory / f"{name}.yaml"
-    if not path.is_file():
+    if not name or Path(name).name != name or name.startswith(".") or not path.is_file():
+        # a name, not a path: "../../x" would read a file from anywhere
         raise UnknownHouseholdError(name, available_households(directory))
     return load_household_file(path)
 
@@ -159,6 +160,12 @@ def load_household_file(path: Path) -> Household:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as e:
         raise HouseholdError(f"household file {path} is not valid YAML: {e}") from e
+    except UnicodeDecodeError:
+        raise HouseholdError(f"household file {path} is not text (YAML, UTF-8)") from None
+    except RecursionError:
+        raise HouseholdError(f"household file {path} is nested too deeply") from None
+    except OSError as e:
+        raise HouseholdError(f"cannot read household file {path}: {e.strerror or e}") from None
     return parse_household(data, path.stem)
 
 

@@ -35,6 +35,9 @@ GOOD = Path(__file__).parents[1] / "dialogues" / "restart_keeps_memory.yaml"
         ("turns:\n  - arrange: {kind: sparse, seed: x}\n", "arrange: `seed` must be a whole"),
         ("turns:\n  - show: 3\n", "turn 1: `show` must be text"),
         ("turns:\n  - restart: yes please\n", "turn 1: `restart` is true or false"),
+        ("turns:\n  - say: hi\n    expect: {reply: [a, b]}\n", "expect `reply` is a regex, text"),
+        ("turns:\n  - say: hi\n    expect: {reply: yes}\n", "(quote it), not a bool"),
+        ("turns: " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),
     ],
 )
 def test_a_bad_field_is_named(tmp_path: Path, text: str, says: str) -> None:
@@ -63,3 +66,15 @@ def test_the_written_forms_still_load() -> None:
     data = load_script(GOOD)
     assert data["config"] == {"views": 4, "finetune_epochs": 4}
     assert data["taught"][0]["instance"] == "pill_bottle_03"
+
+
+def test_aliases_of_aliases_are_refused_before_they_are_expanded(tmp_path: Path) -> None:
+    """ "Billion laughs": nine levels of aliases, each ten of the last, under a reply took
+    92 s and 2.8 GB before a MemoryError (the regex check made a string of it)."""
+    lines = ['a0: &a0 "lol"']
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 10)]
+    lines += ["turns:", "  - say: hi", "    expect: {reply: *a9}"]
+    script = tmp_path / "laughs.yaml"
+    script.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ScriptError, match="expect `reply` is a regex"):
+        load_script(script)

@@ -479,6 +479,27 @@ def test_household_validation_of_personal_objects() -> None:
         parse_household(leaked, "demo")
 
 
+def test_a_household_is_named_not_given_as_a_path(tmp_path: Path) -> None:
+    outside = tmp_path / "elsewhere.yaml"
+    outside.write_text("owners: []\nothers: []\n")
+    for name in (f"../../../../../../{outside.with_suffix('')}", "", ".hidden", "a/b"):
+        with pytest.raises(UnknownHouseholdError):
+            load_household(name)
+
+
+def test_a_household_file_that_is_not_yaml_text_is_a_household_error(tmp_path: Path) -> None:
+    from world.household import load_household_file
+
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(bytes(range(128, 256)))
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("owners: " + "[" * 5000 + "]" * 5000 + "\n")
+    for path, says in ((binary, "is not text"), (deep, "nested too deeply"),
+                       (tmp_path / "missing.yaml", "cannot read")):  # fmt: skip
+        with pytest.raises(HouseholdError, match=says):
+            load_household_file(path)
+
+
 def test_unknown_household_lists_available() -> None:
     with pytest.raises(UnknownHouseholdError) as info:
         load_household("kimm")
