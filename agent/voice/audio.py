@@ -120,7 +120,14 @@ def resample(audio: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.ndar
     from scipy.signal import resample_poly
 
     g = gcd(rate, target)
-    out = resample_poly(audio.astype(np.float64), target // g, rate // g)
+    up, down = target // g, rate // g
+    if max(up, down) > 1000:  # an odd rate (191,999 Hz): the polyphase filter would be
+        # hundreds of MB; the FFT resampler needs only the clip
+        from scipy.signal import resample as fft_resample
+
+        out = fft_resample(audio.astype(np.float64), round(len(audio) * target / rate))
+    else:
+        out = resample_poly(audio.astype(np.float64), up, down)
     return np.clip(np.round(out), -32768, 32767).astype(np.int16)
 
 

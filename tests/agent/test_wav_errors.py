@@ -101,3 +101,12 @@ def test_damaged_wavs_are_refused_with_an_audio_error_only() -> None:
             assert str(exc)
         else:
             assert out.dtype == np.int16 and len(out) < 200_000
+
+
+def test_a_wav_at_an_odd_rate_is_resampled_without_a_huge_filter(tmp_path: Path) -> None:
+    """191,999 Hz shares no factor with 16 kHz: the polyphase filter took 285 MB."""
+    from agent.voice.audio import resample
+
+    one_second = (1000 * np.sin(np.arange(191_999) / 7)).astype(np.int16)
+    assert len(resample(one_second, 191_999)) == 16_000
+    assert len(resample(one_second[:44_100], 44_100)) == 16_000  # the usual rates as before
