@@ -412,8 +412,8 @@ def _solve(g: np.ndarray, k: np.ndarray, prior: float) -> list[tuple[np.ndarray,
 
 _STATS_VERSION = 1
 _MAX_STATS_BYTES = 1 << 20  # all of a statistics archive's arrays (g is about 60 KB)
-_MAX_SUM = 1e15  # a sum over frames of a day of speech is some 1e9; more is damage (1e308
-# made the solve give NaN)
+_MAX_SUM = 1e15  # one command's sums reach some 3e3 (measured), a lifetime of them 1e9; more
+# is damage (1e308 made the solve give NaN)
 
 
 def _check_sizes(data: bytes) -> None:
