@@ -8,6 +8,7 @@ bytes, base64-encoded in JSON.
 from __future__ import annotations
 
 import base64
+import binascii
 import logging
 import threading
 import time
@@ -120,19 +121,36 @@ def event_from_dict(d: dict[str, Any]) -> Event:
         raise ValueError(f"not an event: {str(d)[:80]}")
     cls = EVENT_TYPES[d["kind"]]
     kwargs = {}
-    for f in fields(cls):
-        if f.name not in d:
-            continue
-        v = d[f.name]
-        if isinstance(v, dict) and "b64" in v:
-            v = base64.b64decode(v["b64"])
-        if f.name == "boxes":
-            v = tuple((tuple(int(x) for x in b), str(label)) for b, label in v)
-        kwargs[f.name] = v
     try:
+        for f in fields(cls):
+            if f.name not in d:
+                continue
+            v = d[f.name]
+            if isinstance(v, dict) and "b64" in v:
+                v = base64.b64decode(v["b64"], validate=True)
+            if f.name == "boxes":
+                v = tuple((_box(b), str(label)) for b, label in v)
+            elif f.type in _PLAIN and not isinstance(v, _PLAIN[f.type]):
+                raise TypeError(f"{f.name} must be {f.type}, not {type(v).__name__}")
+            kwargs[f.name] = v
         return cls(**kwargs)
-    except TypeError as exc:
+    except (TypeError, ValueError, OverflowError, binascii.Error) as exc:
         raise ValueError(f"malformed {d['kind']} event: {exc}") from None
+
+
+# the plain field types an event sent over the network is checked against (bool is an int,
+# so an int field takes true; a float field takes whole numbers)
+_PLAIN: dict[str, type | tuple[type, ...]] = {
+    "str": str, "int": int, "float": (int, float), "bool": bool, "bytes": bytes,
+}  # fmt: skip
+_MAX_COORD = 1 << 20  # [px] a box coordinate past this is not one of a camera frame
+
+
+def _box(b: Any) -> Box:
+    x1, y1, x2, y2 = (int(x) for x in b)
+    if not all(abs(v) <= _MAX_COORD for v in (x1, y1, x2, y2)):
+        raise ValueError(f"a box of {[x1, y1, x2, y2]} px")
+    return (x1, y1, x2, y2)
 
 
 Listener = Callable[[Event], None]

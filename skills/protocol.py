@@ -6,6 +6,7 @@ real-robot bridge import this module and nothing else from `skills`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -265,16 +266,31 @@ def decode_frame(rgb_png: bytes, depth_png: bytes, meta: dict) -> RGBDFrame:
     from PIL import Image, UnidentifiedImageError
 
     try:
-        rgb = np.asarray(Image.open(io.BytesIO(rgb_png)).convert("RGB"))
-        depth_img = Image.open(io.BytesIO(depth_png))
-        depth = np.asarray(depth_img, dtype=np.float32) / float(
-            meta.get("depth_scale", DEPTH_PNG_SCALE)
-        )
         intr = Intrinsics.from_dict(meta["intrinsics"])
+        scale = float(meta.get("depth_scale", DEPTH_PNG_SCALE))
+        stamp = float(meta.get("stamp", 0.0))
         pose = np.asarray(meta["T_world_camera"], dtype=np.float64)
-    except (UnidentifiedImageError, OSError, KeyError, TypeError) as exc:
-        raise ValueError(f"malformed camera frame: {exc}") from exc
-    return RGBDFrame(rgb.copy(), depth, intr, pose, float(meta.get("stamp", 0.0)))
+        if not 0 < intr.width * intr.height <= MAX_FRAME_PIXELS:
+            raise ValueError(f"a camera of {intr.width} x {intr.height} pixels")
+        if not (math.isfinite(scale) and scale > 0):
+            raise ValueError(f"a depth scale of {scale}")
+        # the headers first: a PNG of a few KB can declare 13,000 x 13,000 pixels (1.6 GB
+        # decoded) or 100,000 x 100,000 (PIL's bomb error)
+        rgb_img, depth_img = Image.open(io.BytesIO(rgb_png)), Image.open(io.BytesIO(depth_png))
+        for what, img in (("colour", rgb_img), ("depth", depth_img)):
+            if img.size != (intr.width, intr.height):
+                raise ValueError(f"the {what} image is {img.size[0]} x {img.size[1]}, the "
+                                 f"intrinsics say {intr.width} x {intr.height}")  # fmt: skip
+        rgb = np.asarray(rgb_img.convert("RGB"))
+        depth = np.asarray(depth_img, dtype=np.float32) / scale
+    except (UnidentifiedImageError, OSError, KeyError, TypeError, AttributeError, ValueError,
+            OverflowError, Image.DecompressionBombError) as exc:  # fmt: skip
+        raise ValueError(f"malformed camera frame: {exc}") from None
+    return RGBDFrame(rgb.copy(), depth, intr, pose, stamp)
+
+
+MAX_FRAME_PIXELS = 4096 * 4096  # a camera frame larger than this is not one of ours
+MAX_TRAJECTORY_S = 600.0  # [s] the longest trajectory the arm takes (a pick is seconds)
 
 
 @dataclass(frozen=True, eq=False)
@@ -292,7 +308,10 @@ class JointTrajectory:
 
     def __post_init__(self) -> None:
         for name in ("times", "positions", "velocities"):
-            value = np.array(getattr(self, name), dtype=np.float64)
+            try:
+                value = np.array(getattr(self, name), dtype=np.float64)
+            except (OverflowError, TypeError) as exc:  # an integer of 400 digits, a string
+                raise ValueError(f"trajectory {name} must be numbers ({exc})") from None
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"trajectory {name} must be finite numbers (no NaN or inf)")
             value.setflags(write=False)
@@ -309,6 +328,8 @@ class JointTrajectory:
         if np.any(np.diff(t) <= 0.0):
             k = int(np.argmax(np.diff(t) <= 0.0))
             raise ValueError(f"times must increase strictly: t[{k + 1}] = {t[k + 1]} <= {t[k]}")
+        if t[-1] > MAX_TRAJECTORY_S:  # 1e308 s would keep the arm "executing" for ever
+            raise ValueError(f"a trajectory of {t[-1]:.4g} s; at most {MAX_TRAJECTORY_S:.0f} s")
 
     @property
     def duration(self) -> float:

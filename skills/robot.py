@@ -129,7 +129,7 @@ class RobotClient:
     def _on_state(self, sample: Any) -> None:
         try:
             state = P.RobotState.from_dict(json.loads(sample.payload.to_bytes()))
-        except (ValueError, KeyError, TypeError) as exc:
+        except _MALFORMED as exc:
             log.warning("ignoring a malformed robot/state sample: %s", exc)
             return
         with self._latest_lock:
@@ -192,8 +192,8 @@ class RobotClient:
         sample = self._get(key, body, timeout, **kw)
         try:
             data = json.loads(sample.payload.to_bytes())
-        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise RobotError(f"malformed reply on {key}: {exc}") from None
+        except (ValueError, RecursionError) as exc:  # and JSON nested too deeply
+            raise RobotError(f"malformed reply on {key}: {exc!r}") from None
         if not isinstance(data, dict) or not data.get("ok", False):
             raise RobotError(str(data.get("error", data)) if isinstance(data, dict) else str(data))
         return data
@@ -202,9 +202,11 @@ class RobotClient:
     def description(self) -> dict:
         """The robot description (MJCF, joint names, limits); fetched once."""
         if self._description is None:
-            self._description = self._get_json(self.keys.description, None, QUICK_TIMEOUT)[
-                "description"
-            ]
+            data = self._get_json(self.keys.description, None, QUICK_TIMEOUT)
+            found = data.get("description")
+            if not isinstance(found, dict):
+                raise RobotError("robot sent a malformed description: no `description` object")
+            self._description = found
         return self._description
 
     def state(self) -> P.RobotState:
@@ -212,7 +214,7 @@ class RobotClient:
         data = self._get_json(self.keys.state, None, QUICK_TIMEOUT)
         try:
             return P.RobotState.from_dict(data["state"])
-        except (KeyError, TypeError, ValueError) as exc:
+        except _MALFORMED as exc:
             raise RobotError(f"robot sent a malformed state: {exc}") from None
 
     def latest_state(self) -> P.RobotState | None:
@@ -228,7 +230,7 @@ class RobotClient:
             data = sample.payload.to_bytes()
             n = int(meta["rgb_bytes"])
             return P.decode_frame(data[:n], data[n : n + int(meta["depth_bytes"])], meta)
-        except (AttributeError, KeyError, TypeError, ValueError) as exc:
+        except (AttributeError, *_MALFORMED) as exc:
             raise RobotError(f"robot sent a malformed camera frame: {exc}") from None
 
     def execute(self, trajectory: P.JointTrajectory) -> MotionResult:
@@ -245,12 +247,12 @@ class RobotClient:
             raise
         except RobotError as exc:
             raise MotionStopped(str(exc)) from None
-        return MotionResult(
+        return _built(self.keys.trajectory, lambda: MotionResult(
             tuple(float(v) for v in data["q"]),
             float(data.get("max_tracking_error", 0.0)),
             tuple(float(v) for v in data.get("max_speed", [])),
             float(data.get("duration", trajectory.duration)),
-        )
+        ))  # fmt: skip
 
     def gripper(self, command: str, q: float | None = None) -> GripperResult:
         """`open`, `close` or `move` (to q [rad]); returns when the fingers have stopped."""
@@ -260,7 +262,9 @@ class RobotClient:
         if q is not None:
             body["q"] = float(q)
         data = self._get_json(self.keys.gripper, body, GRIPPER_TIMEOUT, watch_liveliness=True)
-        return GripperResult(float(data["q"]), float(data["gap"]), bool(data["holding"]))
+        return _built(self.keys.gripper, lambda: GripperResult(
+            float(data["q"]), float(data["gap"]), bool(data["holding"])
+        ))  # fmt: skip
 
     def open_gripper(self) -> GripperResult:
         return self.gripper("open")
@@ -275,7 +279,11 @@ class RobotClient:
     # -- sim only ----------------------------------------------------------------------------
     def sim_objects(self, boxes: bool = False) -> list[dict]:
         """Sim truth: every object with its pose (and, with `boxes`, its 2D box in view)."""
-        return list(self._get_json(self.keys.sim_objects, {"boxes": boxes}, SIM_TIMEOUT)["objects"])
+        data = self._get_json(self.keys.sim_objects, {"boxes": boxes}, SIM_TIMEOUT)
+        objects = _built(self.keys.sim_objects, lambda: list(data["objects"]))
+        if not all(isinstance(o, dict) for o in objects):
+            raise RobotError(f"robot sent a malformed reply on {self.keys.sim_objects}")
+        return objects
 
     def sim_place(
         self,
@@ -310,11 +318,25 @@ class RobotClient:
         return self._get_json(self.keys.sim_reset, body, SIM_TIMEOUT)
 
 
+#: What a reply that is not what the protocol says raises while it is read: JSON nested too
+#: deeply, an integer of thousands of digits or one past a float (OverflowError), a field
+#: missing or of the wrong type.
+_MALFORMED = (KeyError, TypeError, ValueError, OverflowError, RecursionError)
+
+
+def _built(key: str, build: Callable[[], Any]) -> Any:
+    """`build()` from a reply's fields; RobotError naming `key` when they are not as sent."""
+    try:
+        return build()
+    except _MALFORMED as exc:
+        raise RobotError(f"robot sent a malformed reply on {key}: {exc!r}") from None
+
+
 def _error_text(raw: bytes) -> str:
     try:
         data = json.loads(raw)
         if isinstance(data, dict) and "error" in data:
             return str(data["error"])
-    except (UnicodeDecodeError, json.JSONDecodeError):
+    except (ValueError, RecursionError):
         pass
     return raw.decode("utf-8", "replace")

@@ -8,6 +8,8 @@ from collections.abc import Iterable
 
 from skills.errors import PgaError
 
+MAX_NAME_CHARS = 200  # longer is not a name a person or the catalog gives
+
 
 def close_matches(name: str, choices: Iterable[str], n: int = 3) -> list[str]:
     """Up to n names from `choices` that look like `name` (difflib), best first.
@@ -16,9 +18,14 @@ def close_matches(name: str, choices: Iterable[str], n: int = 3) -> list[str]:
     the catalog spelling ("pill_bottle_03") first, ahead of difflib's ties.
     """
     pool = list(choices)
+    if len(name) > MAX_NAME_CHARS:  # no catalog name is this long; difflib and a regex over
+        return []  # thousands of characters would hold the sim thread for seconds
     matches = difflib.get_close_matches(name, pool, n=n, cutoff=0.6)
     norm = re.sub(r"[\s\-]+", "_", name.strip().lower())
-    norm = re.sub(r"_?(\d+)$", lambda m: f"_{int(m.group(1)):02d}", norm)
+    stem = norm.rstrip("0123456789")
+    digits = norm[len(stem) :]
+    if digits:  # "pill bottle 3" -> "pill_bottle_03"
+        norm = f"{stem.removesuffix('_')}_{int(digits):02d}"
     if norm != name and norm in pool:
         matches = [norm, *(m for m in matches if m != norm)][:n]
     return matches
@@ -34,7 +41,8 @@ class UnknownInstanceError(PgaError, KeyError):
     def __init__(self, name: str, choices: Iterable[str], where: str = "the catalog") -> None:
         self.name = name
         self.matches = close_matches(name, choices)
-        self.message = f"unknown instance {name!r} in {where}{_hint(self.matches)}"
+        shown = name if len(name) <= 80 else f"{name[:80]}…"
+        self.message = f"unknown instance {shown!r} in {where}{_hint(self.matches)}"
         super().__init__(self.message)
 
     def __str__(self) -> str:  # KeyError would print the message quoted

@@ -148,7 +148,11 @@ def load_household(name: str, directory: Path | None = None) -> Household:
     """Load and validate `world/households/<name>.yaml` (or one in `directory`)."""
     directory = directory or HOUSEHOLDS_DIR
     path = directory / f"{name}.yaml"
-    if not name or Path(name).name != name or name.startswith(".") or not path.is_file():
+    try:
+        found = path.is_file()
+    except (OSError, ValueError):  # a name too long for the file system, a NUL in it
+        found = False
+    if not name or Path(name).name != name or name.startswith(".") or not found:
         # a name, not a path: "../../x" would read a file from anywhere
         raise UnknownHouseholdError(name, available_households(directory))
     return load_household_file(path)

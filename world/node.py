@@ -147,7 +147,7 @@ def _parse_body(query: Any) -> dict:
         return {}
     try:
         body = json.loads(data)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except ValueError as exc:  # not UTF-8, not JSON, or an integer of thousands of digits
         raise BadRequest(f"request is not valid JSON: {exc}") from None
     except RecursionError:  # "[[[[…" thousands deep: json gives up; answer, don't go silent
         raise BadRequest("request JSON is nested too deeply; send a flat JSON object") from None
@@ -646,8 +646,10 @@ class SimNode:
             raise BadRequest(f"unknown arrangement kind {kind!r}; use one of {', '.join(KINDS)}")
         try:
             seed = int(body.get("seed", 0))
-        except (TypeError, ValueError):
-            raise BadRequest("seed must be an integer") from None
+        except (TypeError, ValueError, OverflowError):  # OverflowError: 1e400
+            seed = -1
+        if not 0 <= seed < 2**63:  # numpy's seeds are not negative
+            raise BadRequest("seed must be a whole number, 0 or more (under 2**63)")
         include = body.get("include", [])
         if not isinstance(include, list) or not all(isinstance(n, str) for n in include):
             raise BadRequest("include must be a list of instance names")

@@ -113,7 +113,7 @@ class RemoteClient:
             if reply.ok is not None:
                 try:
                     return json.loads(reply.ok.payload.to_bytes())
-                except (ValueError, UnicodeDecodeError):
+                except (ValueError, RecursionError):  # not JSON, or nested too deeply
                     raise RequestRefused(f"a malformed answer came on {key}") from None
             raw = reply.err.payload.to_bytes() if reply.err is not None else b""
             raise RequestRefused(f"the agent refused: {_error_text(raw)}")
@@ -128,7 +128,10 @@ class RemoteClient:
 
     def say_raw(self, payload: bytes, timeout: float = SAY_TIMEOUT) -> dict:
         """Send a request body as is; the answer's JSON (RequestRefused on an error reply)."""
-        return dict(self._get(self.keys.say_as(self.user), payload, timeout, "speak"))
+        data = self._get(self.keys.say_as(self.user), payload, timeout, "speak")
+        if not isinstance(data, dict):
+            raise RequestRefused(f"a malformed answer came: {str(data)[:80]}")
+        return data
 
     def say(
         self, text: str, timeout: float = SAY_TIMEOUT, request_id: Any = None, unsure: bool = False
@@ -150,7 +153,10 @@ class RemoteClient:
 
     def memory(self, owner: str | None = None, timeout: float = QUERY_TIMEOUT) -> dict:
         key = self.keys.memory + (f"?owner={check_user(owner)}" if owner else "")
-        return dict(self._get(key, None, timeout, "read the memory"))
+        data = self._get(key, None, timeout, "read the memory")
+        if not isinstance(data, dict):
+            raise RequestRefused(f"a malformed answer came on {key}")
+        return data
 
     # -- events ------------------------------------------------------------------------------
     def watch(self, callback: Callable[[Event], None]) -> Callable[[], None]:
@@ -161,7 +167,7 @@ class RemoteClient:
         def on_sample(sample: Any) -> None:
             try:
                 event = event_from_dict(json.loads(sample.payload.to_bytes()))
-            except (ValueError, UnicodeDecodeError) as exc:
+            except (ValueError, RecursionError) as exc:
                 log.warning("ignoring a malformed event: %s", exc)
                 return
             callback(event)
@@ -180,7 +186,7 @@ class RemoteClient:
 def _error_text(raw: bytes) -> str:
     try:
         err = json.loads(raw)
-    except (ValueError, UnicodeDecodeError):
+    except (ValueError, RecursionError):
         return raw.decode("utf-8", "replace")
     return str(err.get("error", err)) if isinstance(err, dict) else str(err)
 
@@ -197,11 +203,15 @@ def _shutdown(session: Any, declared: list[Any]) -> None:
 
 def _answer(data: dict) -> Answer:
     replies = []
-    for r in data.get("replies", []):
+    given = data.get("replies", [])
+    turn = data.get("turn", 0)
+    if not isinstance(given, list) or isinstance(turn, bool) or not isinstance(turn, int):
+        raise RequestRefused(f"a malformed answer came: {str(data)[:80]}")
+    for r in given:
         try:
             event = event_from_dict(r)
         except ValueError:
             event = Reply(str(r.get("text", r)) if isinstance(r, dict) else str(r))
         if isinstance(event, Reply):
             replies.append(event)
-    return Answer(data.get("speaker"), replies, int(data.get("turn", 0)), data.get("heard"), data)
+    return Answer(data.get("speaker"), replies, turn, data.get("heard"), data)
