@@ -95,6 +95,11 @@ def test_a_trajectory_of_absurd_numbers_is_refused() -> None:
 
 
 # -- camera frames and pictures --------------------------------------------------------------
+# PIL warns about the declared sizes as it reads the headers; refusing them is the point
+BOMB_WARNING = pytest.mark.filterwarnings("ignore::PIL.Image.DecompressionBombWarning")
+
+
+@BOMB_WARNING
 def test_a_camera_frame_is_checked_from_its_headers_before_it_is_decoded() -> None:
     good_rgb, good_depth = _png(64, 48), _png(64, 48, "I;16")
     assert P.decode_frame(good_rgb, good_depth, _meta()).rgb.shape == (48, 64, 3)
@@ -117,6 +122,7 @@ def test_a_camera_frame_is_checked_from_its_headers_before_it_is_decoded() -> No
             P.decode_frame(good_rgb, good_depth, meta)  # type: ignore[arg-type]
 
 
+@BOMB_WARNING
 def test_the_tui_refuses_a_picture_too_large_to_show() -> None:
     from tui.images import decode_png
 
