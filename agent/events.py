@@ -117,7 +117,8 @@ EVENT_TYPES: dict[str, type[Event]] = {
 
 def event_from_dict(d: dict[str, Any]) -> Event:
     """The inverse of `Event.to_dict`; raises ValueError on anything malformed."""
-    if not isinstance(d, dict) or d.get("kind") not in EVENT_TYPES:
+    kind = d.get("kind") if isinstance(d, dict) else None
+    if not isinstance(kind, str) or kind not in EVENT_TYPES:
         raise ValueError(f"not an event: {str(d)[:80]}")
     cls = EVENT_TYPES[d["kind"]]
     kwargs = {}

@@ -203,9 +203,14 @@ def _shutdown(session: Any, declared: list[Any]) -> None:
 
 def _answer(data: dict) -> Answer:
     replies = []
-    given = data.get("replies", [])
-    turn = data.get("turn", 0)
-    if not isinstance(given, list) or isinstance(turn, bool) or not isinstance(turn, int):
+    given, turn = data.get("replies", []), data.get("turn", 0)
+    speaker, heard = data.get("speaker"), data.get("heard")
+    if (
+        not isinstance(given, list)
+        or isinstance(turn, bool)
+        or not isinstance(turn, int)
+        or not all(v is None or isinstance(v, str) for v in (speaker, heard))
+    ):
         raise RequestRefused(f"a malformed answer came: {str(data)[:80]}")
     for r in given:
         try:
@@ -214,4 +219,4 @@ def _answer(data: dict) -> Answer:
             event = Reply(str(r.get("text", r)) if isinstance(r, dict) else str(r))
         if isinstance(event, Reply):
             replies.append(event)
-    return Answer(data.get("speaker"), replies, turn, data.get("heard"), data)
+    return Answer(speaker, replies, turn, heard, data)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import binascii
 import json
+import unicodedata
 from dataclasses import asdict, dataclass, is_dataclass
 from typing import Any
 
@@ -19,6 +20,15 @@ MAX_REQUEST_BYTES = 1024 * 1024  # a 16 kHz 16-bit mono WAV of ~20 s, base64-enc
 MAX_TEXT_CHARS = 2000
 MAX_ID_CHARS = 64
 FIELDS = ("text", "wav_b64", "id", "unsure")
+
+
+_BIDI = frozenset("\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+
+
+def _unsafe(c: str) -> bool:
+    """A character the agent should not get: a control, a surrogate, private or unassigned,
+    or a bidi override (text that displays in another order than it reads)."""
+    return unicodedata.category(c) in ("Cc", "Cs", "Co", "Cn") or c in _BIDI
 
 
 @dataclass(frozen=True)
@@ -73,9 +83,9 @@ def parse_say(payload: bytes | None, max_bytes: int = MAX_REQUEST_BYTES) -> SayR
     if text is not None:
         if not isinstance(text, str):
             raise BadRequest(f'"text" must be a string, not {type(text).__name__}')
-        # no control characters (escape sequences, NUL), lone surrogates or line breaks reach
-        # the agent
-        text = " ".join("".join(c if c.isprintable() else " " for c in text).split())
+        # no control characters (escape sequences, NUL), lone surrogates, bidi overrides or
+        # line breaks reach the agent; other format characters (joiners in a name) stay
+        text = " ".join("".join(" " if _unsafe(c) else c for c in text).split())
         if not text:
             raise BadRequest('"text" is empty: say something')
         if len(text) > MAX_TEXT_CHARS:

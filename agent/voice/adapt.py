@@ -425,8 +425,16 @@ def _check_sizes(data: bytes) -> None:
 
     from numpy.lib import format as npy
 
+    if data.startswith(b"\x93NUMPY"):  # a bare .npy: its one header
+        f = io.BytesIO(data)
+        major, _minor = npy.read_magic(f)
+        read = npy.read_array_header_1_0 if major == 1 else npy.read_array_header_2_0
+        shape, _fortran, dtype = read(f)
+        if int(np.prod(shape, dtype=np.float64)) * dtype.itemsize > _MAX_STATS_BYTES:
+            raise ValueError(f"an array of shape {shape} declared")
+        return
     if not data.startswith(b"PK"):
-        return  # not a zip: np.load says what it is
+        return  # neither: np.load says what it is
     with zipfile.ZipFile(io.BytesIO(data)) as zf:
         total = 0
         for info in zf.infolist():

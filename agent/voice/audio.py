@@ -236,6 +236,19 @@ QUIET_BEFORE_S, QUIET_AFTER_S = 0.3, 0.45  # the endpointer's pre-roll and quiet
 LEAST_NOISE = 2.0  # [int16 std] the least a real microphone has
 
 
+def starts_loud(audio: np.ndarray, frames: int = 2, frame: int = 480) -> bool:
+    """Whether the first `frames` 30 ms frames are all louder than 4 dB above the clip's
+    quietest: talk already under way when the recording began (a click of a few ms, the
+    key itself, fills one frame at most)."""
+    x = np.asarray(audio, dtype=np.int16).reshape(-1)
+    whole = len(x) // frame * frame
+    if whole // frame <= frames:
+        return True  # too short to have quiet in it
+    rms = np.sqrt((x[:whole].astype(np.float64).reshape(-1, frame) ** 2).mean(axis=1))
+    level = max(LEAST_NOISE, float(rms.min()))
+    return bool((rms[:frames] >= level * 10 ** (4.0 / 20)).all())
+
+
 def quiet_ends(audio: np.ndarray, frame: int = 480) -> tuple[bool, bool, float]:
     """Whether a clip starts quiet (its first `QUIET_BEFORE_S`) and ends quiet (its last
     `QUIET_AFTER_S`) — every 30 ms frame there within 4 dB of its quietest — and the level

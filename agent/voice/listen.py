@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from agent.voice.audio import SAMPLE_RATE, quiet_ends
+from agent.voice.audio import SAMPLE_RATE, starts_loud
 from agent.voice.config import EndpointConfig
 from agent.voice.endpoint import Endpointer
 from agent.voice.recognizer import Recognizer, Transcript, Utterance
@@ -77,9 +77,9 @@ class Hearing:
     joined (when the person ends it after the endpointer's quiet tail has run; ended inside
     the tail, the search's estimates come from a little less of it) — but the grammar search
     is under way as soon as the person pauses, so little is left to do when they end it. A
-    recording that does not start quiet (talking already when the key went down) is heard
-    again whole at `finish`, as `transcribe` hears it. The recogniser is held from the first
-    speech to `finish` (or `cancel`)."""
+    recording whose first 60 ms are already loud (talking when the key went down:
+    `audio.starts_loud`) is heard again whole at `finish`, as `transcribe` hears it. The
+    recogniser is held from the first speech to `finish` (or `cancel`)."""
 
     def __init__(self, recognizer: Recognizer, config: EndpointConfig | None = None) -> None:
         self._rec = recognizer
@@ -129,7 +129,7 @@ class Hearing:
         if not self._open:
             raise RuntimeError("this recording is finished")
         self._open = False
-        if self._utt is not None and self._all and not quiet_ends(np.concatenate(self._all))[0]:
+        if self._utt is not None and self._all and starts_loud(np.concatenate(self._all)):
             # speech from the first block on (the key pressed while already talking): the
             # endpointer learnt its floor from the first word, so it is heard again whole,
             # with quiet put before it, as `transcribe` hears such a clip

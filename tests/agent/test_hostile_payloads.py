@@ -167,10 +167,12 @@ def test_the_remote_client_drops_malformed_events_and_answers() -> None:
         {"kind": "image", "png": {"b64": "%%%"}},
         {"kind": "progress", "task": "training", "fraction": "x"},
         {"kind": "reply", "text": 5},
+        {"kind": ["reply"]},  # unhashable: a TypeError before
     ):
-        with pytest.raises(ValueError, match="malformed"):
+        with pytest.raises(ValueError, match="malformed|not an event"):
             event_from_dict(bad)
-    for answer in ({"turn": [1]}, {"turn": 1e400}, {"replies": 5}):
+    for answer in ({"turn": [1]}, {"turn": 1e400}, {"replies": 5}, {"speaker": ["x"]},
+                   {"heard": 5}):  # fmt: skip
         with pytest.raises(RequestRefused, match="malformed answer"):
             _answer(answer)
     assert _answer({"speaker": "Sam", "replies": [{"kind": "reply", "text": "hi"}]}).replies

@@ -480,9 +480,11 @@ def test_parse_say_accepts_text_and_wav_and_echoes_the_id() -> None:
     assert req.wav == wav and req.text is None
     with pytest.raises(BadRequest):
         payloads.parse_say(b'{"text": true}')
-    # escape sequences, NUL and lone surrogates do not reach the agent (nor its replies)
-    tricky = payloads.parse_say(b'{"text": "get\\u001b my\\u0000 wallet\\ud800\\u200b"}')
+    # escape sequences, NUL, lone surrogates and bidi overrides do not reach the agent (nor
+    # its replies); a joiner inside a name does
+    tricky = payloads.parse_say(b'{"text": "get\\u001b my\\u0000 wallet\\ud800\\u202e"}')
     assert tricky.text == "get my wallet"
+    assert payloads.parse_say('{"text": "get my x\u200dy"}'.encode()).text == "get my x\u200dy"
     assert payloads.parse_say(b'{"text": "get my keys", "unsure": true}').unsure
     assert not payloads.parse_say(b'{"text": "get my keys"}').unsure
 

@@ -370,6 +370,21 @@ def test_quiet_is_put_only_where_a_clip_has_none() -> None:
     assert len(with_quiet_around(tone[:100])) == 100 + before + after  # too short to tell
 
 
+def test_a_recording_starts_loud_only_when_talk_was_under_way() -> None:
+    from agent.voice.audio import starts_loud
+
+    rng = np.random.default_rng(5)
+    quiet = np.round(rng.normal(0, 20, int(0.8 * SAMPLE_RATE)))
+    t = np.arange(int(0.6 * SAMPLE_RATE)) / SAMPLE_RATE
+    word = 8000 * np.sin(2 * np.pi * 300 * t)
+    clicked = quiet.copy()
+    clicked[:96] += 12000  # the key itself: 6 ms
+    as_int = lambda x: np.clip(x, -32768, 32767).astype(np.int16)  # noqa: E731
+    assert starts_loud(as_int(np.concatenate([word, quiet])))
+    assert not starts_loud(as_int(np.concatenate([quiet, word])))
+    assert not starts_loud(as_int(np.concatenate([clicked, word]))), "a click is not talk"
+
+
 @needs_espeak
 def test_a_clip_cut_tight_to_the_speech_keeps_its_first_words(recognizer, monkeypatch) -> None:
     """A synthesiser's or a sound editor's file starts with the first word: without quiet put

@@ -114,8 +114,11 @@ def test_statistics_that_would_take_all_the_memory_are_refused_unread() -> None:
     np.save(huge, np.zeros(3_000_000))  # 24 MB unpacked, a few KB packed
     absurd = io.BytesIO()
     np.save(absurd, empty.g + 1e308)
+    bare = io.BytesIO()  # not an archive: one .npy, its header declaring 3e9 numbers
+    npy.write_array_header_1_0(bare, {"descr": "<f8", "fortran_order": False,
+                                      "shape": (3 * 10**9,)})  # fmt: skip
     for data in (archive(g=header.getvalue() + bytes(64)), archive(g=huge.getvalue()),
-                 archive(g=absurd.getvalue())):  # fmt: skip
+                 archive(g=absurd.getvalue()), b"\x93NUMPY" + bare.getvalue()[6:]):  # fmt: skip
         with pytest.raises(ValueError, match="adaptation statistics"):
             adapt.Statistics.from_bytes(data)
 
