@@ -169,7 +169,7 @@ def test_the_remote_client_drops_malformed_events_and_answers() -> None:
         {"kind": "reply", "text": 5},
         {"kind": ["reply"]},  # unhashable: a TypeError before
     ):
-        with pytest.raises(ValueError, match="malformed|not an event"):
+        with pytest.raises(ValueError, match=r"malformed|not an event"):
             event_from_dict(bad)
     for answer in ({"turn": [1]}, {"turn": 1e400}, {"replies": 5}, {"speaker": ["x"]},
                    {"heard": 5}):  # fmt: skip
