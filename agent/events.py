@@ -120,7 +120,7 @@ def event_from_dict(d: dict[str, Any]) -> Event:
     kind = d.get("kind") if isinstance(d, dict) else None
     if not isinstance(kind, str) or kind not in EVENT_TYPES:
         raise ValueError(f"not an event: {str(d)[:80]}")
-    cls = EVENT_TYPES[d["kind"]]
+    cls = EVENT_TYPES[kind]
     kwargs = {}
     try:
         for f in fields(cls):
@@ -136,7 +136,7 @@ def event_from_dict(d: dict[str, Any]) -> Event:
             kwargs[f.name] = v
         return cls(**kwargs)
     except (TypeError, ValueError, OverflowError, binascii.Error) as exc:
-        raise ValueError(f"malformed {d['kind']} event: {exc}") from None
+        raise ValueError(f"malformed {kind} event: {exc}") from None
 
 
 # the plain field types an event sent over the network is checked against (bool is an int,

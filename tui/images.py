@@ -11,12 +11,12 @@ from collections.abc import Sequence
 from PIL import Image, ImageDraw, ImageFont
 
 from agent.events import Box
+from skills.protocol import MAX_FRAME_PIXELS
 
 BOX_COLOURS = ((255, 64, 64), (64, 160, 255), (255, 200, 0), (80, 220, 120))  # 1st, 2nd, …
 BOX_WIDTH = 4  # [px] on a 640×480 frame: still visible once scaled down to ~60 terminal cells
 LABEL_SIZE = 22  # [px] label font size on a 640×480 frame
 THUMB_SIZE = (64, 64)  # [px] memory panel thumbnails before the terminal scales them
-MAX_PIXELS = 4096 * 4096  # a camera frame or a crop is far smaller
 THUMB_MARGIN = 0.15  # grow a node's box by this fraction each side so the object has context
 
 
@@ -24,7 +24,7 @@ def decode_png(png: bytes) -> Image.Image:
     """PNG bytes -> an RGB image (ValueError on anything that is not an image)."""
     try:
         with Image.open(io.BytesIO(png)) as im:
-            if im.width * im.height > MAX_PIXELS:  # a few KB can declare 13,000 x 13,000
+            if im.width * im.height > MAX_FRAME_PIXELS:  # a few KB can declare 13,000²
                 raise ValueError(f"an image of {im.width} x {im.height} pixels is too large")
             return im.convert("RGB")
     except (OSError, SyntaxError, Image.DecompressionBombError) as exc:  # corrupt data

@@ -425,13 +425,16 @@ def _check_sizes(data: bytes) -> None:
 
     from numpy.lib import format as npy
 
-    if data.startswith(b"\x93NUMPY"):  # a bare .npy: its one header
-        f = io.BytesIO(data)
+    def declared(f: Any) -> int:  # the bytes an .npy header says its array takes
         major, _minor = npy.read_magic(f)
         read = npy.read_array_header_1_0 if major == 1 else npy.read_array_header_2_0
         shape, _fortran, dtype = read(f)
-        if int(np.prod(shape, dtype=np.float64)) * dtype.itemsize > _MAX_STATS_BYTES:
-            raise ValueError(f"an array of shape {shape} declared")
+        return int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+
+    if data.startswith(b"\x93NUMPY"):  # a bare .npy: its one header
+        size = declared(io.BytesIO(data))
+        if size > _MAX_STATS_BYTES:
+            raise ValueError(f"an array of {size} bytes declared")
         return
     if not data.startswith(b"PK"):
         return  # neither: np.load says what it is
@@ -441,10 +444,7 @@ def _check_sizes(data: bytes) -> None:
             if info.file_size > _MAX_STATS_BYTES:
                 raise ValueError(f"{info.filename} is {info.file_size} bytes unpacked")
             with zf.open(info) as f:
-                major, _minor = npy.read_magic(f)
-                read = npy.read_array_header_1_0 if major == 1 else npy.read_array_header_2_0
-                shape, _fortran, dtype = read(f)
-            total += int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+                total += declared(f)
             if total > _MAX_STATS_BYTES:
                 raise ValueError(f"arrays of {total} bytes declared")
 

@@ -236,33 +236,37 @@ QUIET_BEFORE_S, QUIET_AFTER_S = 0.3, 0.45  # the endpointer's pre-roll and quiet
 LEAST_NOISE = 2.0  # [int16 std] the least a real microphone has
 
 
-def starts_loud(audio: np.ndarray, frames: int = 2, frame: int = 480) -> bool:
-    """Whether the first `frames` 30 ms frames are all louder than 4 dB above the clip's
-    quietest: talk already under way when the recording began (a click of a few ms, the
-    key itself, fills one frame at most)."""
+QUIET_DB = 4.0  # [dB] a frame within this of a clip's quietest is quiet
+
+
+def _frame_levels(audio: np.ndarray, frame: int) -> tuple[np.ndarray, float]:
+    """The RMS of each whole `frame` of a clip, and its quietest (at least `LEAST_NOISE`)."""
     x = np.asarray(audio, dtype=np.int16).reshape(-1)
-    whole = len(x) // frame * frame
-    if whole // frame <= frames:
+    frames = x[: len(x) // frame * frame].astype(np.float64).reshape(-1, frame)
+    rms = np.sqrt((frames * frames).mean(axis=1))
+    return rms, max(LEAST_NOISE, float(rms.min())) if rms.size else LEAST_NOISE
+
+
+def starts_loud(audio: np.ndarray, frames: int = 2, frame: int = 480) -> bool:
+    """Whether the first `frames` 30 ms frames are all louder than `QUIET_DB` above the
+    clip's quietest: talk already under way when the recording began (a click of a few ms,
+    the key itself, fills one frame at most)."""
+    rms, level = _frame_levels(audio, frame)
+    if rms.size <= frames:
         return True  # too short to have quiet in it
-    rms = np.sqrt((x[:whole].astype(np.float64).reshape(-1, frame) ** 2).mean(axis=1))
-    level = max(LEAST_NOISE, float(rms.min()))
-    return bool((rms[:frames] >= level * 10 ** (4.0 / 20)).all())
+    return bool((rms[:frames] >= level * 10 ** (QUIET_DB / 20)).all())
 
 
 def quiet_ends(audio: np.ndarray, frame: int = 480) -> tuple[bool, bool, float]:
     """Whether a clip starts quiet (its first `QUIET_BEFORE_S`) and ends quiet (its last
-    `QUIET_AFTER_S`) — every 30 ms frame there within 4 dB of its quietest — and the level
-    [int16 std] of that quietest frame (at least `LEAST_NOISE`). A clip too short to tell
-    does neither."""
-    x = np.asarray(audio, dtype=np.int16).reshape(-1)
+    `QUIET_AFTER_S`) — every 30 ms frame there within `QUIET_DB` of its quietest — and the
+    level [int16 std] of that quietest frame (at least `LEAST_NOISE`). A clip too short to
+    tell does neither."""
     n_before, n_after = (round(s * SAMPLE_RATE / frame) for s in (QUIET_BEFORE_S, QUIET_AFTER_S))
-    whole = len(x) // frame * frame
-    if whole // frame < n_before + n_after:
+    rms, level = _frame_levels(audio, frame)
+    if rms.size < n_before + n_after:
         return False, False, LEAST_NOISE
-    frames = x[:whole].astype(np.float64).reshape(-1, frame)
-    rms = np.sqrt((frames * frames).mean(axis=1))
-    level = max(LEAST_NOISE, float(rms.min()))
-    quiet = rms < level * 10 ** (4.0 / 20)
+    quiet = rms < level * 10 ** (QUIET_DB / 20)
     return bool(quiet[:n_before].all()), bool(quiet[-n_after:].all()), level
 
 

@@ -129,18 +129,17 @@ class Hearing:
         if not self._open:
             raise RuntimeError("this recording is finished")
         self._open = False
-        if self._utt is not None and self._all and starts_loud(np.concatenate(self._all)):
+        audio = np.concatenate(self._all) if self._all else np.zeros(0, dtype=np.int16)
+        if self._utt is not None and audio.size and starts_loud(audio):
             # speech from the first block on (the key pressed while already talking): the
             # endpointer learnt its floor from the first word, so it is heard again whole,
             # with quiet put before it, as `transcribe` hears such a clip
             self._utt.cancel()
             self._utt = None
-            return self._rec.transcribe(np.concatenate(self._all))
         if self._utt is not None:
             utt, self._utt = self._utt, None
             return utt.finish()
-        # no speech found: as `transcribe` hears such a recording (all of it, or nothing)
-        audio = np.concatenate(self._all) if self._all else np.zeros(0, dtype=np.int16)
+        # no speech found, or heard again: as `transcribe` hears such a recording
         return self._rec.transcribe(audio)
 
     def cancel(self) -> None:
